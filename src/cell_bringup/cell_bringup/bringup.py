@@ -28,6 +28,7 @@ class NodeProcess:
     name: str
     argv: list[str]
     log_path: Path
+    nice: int = 0                # see node_specs.NodeSpec.nice
     popen: subprocess.Popen | None = None
 
     def alive(self) -> bool:
@@ -56,6 +57,17 @@ def ros_args(params: dict) -> list[str]:
     return out
 
 
+def _set_nice(nice: int):
+    """A preexec_fn giving the child the nice value ``nice`` where this process may (root or
+    CAP_SYS_NICE for a negative one); elsewhere the child keeps the default priority."""
+    def apply() -> None:
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
+        except OSError:
+            pass
+    return apply if nice else None
+
+
 @dataclass
 class CellBringup:
     """The simulated cell's processes; start() in dependency order, stop() in reverse."""
@@ -78,7 +90,7 @@ class CellBringup:
                          self.layout_file, self.quick, self.bridge_params, self.sequencer_params)
         logs = self.run_dir / "logs"
         return [NodeProcess(s.name, [executable(s.package, s.executable), *ros_args(s.params)],
-                            logs / f"{s.name}.log") for s in specs if s.name not in self.exclude]
+                            logs / f"{s.name}.log", s.nice) for s in specs if s.name not in self.exclude]
 
     def start(self, wait_for_devices_s: float = 30.0) -> None:
         (self.run_dir / "logs").mkdir(parents=True, exist_ok=True)
@@ -86,7 +98,8 @@ class CellBringup:
         for proc in self.plan():
             log = open(proc.log_path, "w")
             proc.popen = subprocess.Popen(proc.argv, stdout=log, stderr=subprocess.STDOUT,
-                                          stdin=subprocess.DEVNULL, start_new_session=True)
+                                          stdin=subprocess.DEVNULL, start_new_session=True,
+                                          preexec_fn=_set_nice(proc.nice))
             self.processes.append(proc)
             if proc.name == "cell_twin":  # the devices must exist before their drivers start
                 self._wait_for_paths([self.run_dir / "dev" / "dynpick", self.run_dir / "dev" / "hande"],

@@ -5,6 +5,10 @@ For each trial of the stage (cell_bringup.protocol) it asks for a repositioning 
 real one), sends the operation to the arm (`iiwa/run_operation`, fixture_msgs/action/RunOperation),
 and publishes a TrialMarker on `cell/trial` where the operation's load phase starts and ends.
 Progress goes to `cell/stage_status` (latched).
+
+While an operation of its is outstanding it publishes its name on `iiwa/operation_lease`
+(std_msgs/String, `lease_rate_hz`): the bridge stops an operation whose lease lapses, so a
+sequencer that dies mid-operation does not leave the arm loading the product on its own.
 """
 from __future__ import annotations
 
@@ -13,9 +17,10 @@ import threading
 from cell_common.futures import wait_for_future
 from cell_common.node_main import run_node
 from rclpy.action import ActionClient
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
 
 from fixture_msgs.action import Grip, RunOperation
 from std_srvs.srv import Trigger
@@ -53,6 +58,7 @@ class CellSequencerNode(Node):
         # clear the fixture faults whose cause is gone (a loss of support latches vacuum_lost), as
         # the operator does on the real cell; a trial without repositioning clears them too
         self.declare_parameter("regrip_after_reposition", True)
+        self.declare_parameter("lease_rate_hz", 10.0)   # iiwa/operation_lease while an operation runs
 
         p = self.get_parameters_by_prefix("")
         self.product = load_product(p["product"].value)
@@ -80,6 +86,14 @@ class CellSequencerNode(Node):
         self.reposition_client = self.create_client(Reposition, "cell/reposition", callback_group=group)
         self.grip = ActionClient(self, Grip, "fixture/grip", callback_group=group)
         self.reset_faults = self.create_client(Trigger, "fixture/reset_faults", callback_group=group)
+        lease_rate = p["lease_rate_hz"].value
+        if not 1.0 <= lease_rate <= 100.0:
+            raise ValueError(f"parameter lease_rate_hz: {lease_rate!r} is not in [1, 100] Hz")
+        self.lease_pub = self.create_publisher(String, "iiwa/operation_lease",
+                                               QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        self._leasing = threading.Event()
+        # its own group: a lease must go out while every other callback of this node is busy
+        self.create_timer(1.0 / lease_rate, self._renew_lease, callback_group=MutuallyExclusiveCallbackGroup())
         self.create_subscription(StageRequest, "cell/stage", self.on_stage, RELIABLE, callback_group=group)
         self.runner = StageRunner(self, active_phases=p["active_phases"].value,
                                   stationary_s=p["stationary_s"].value)
@@ -138,9 +152,10 @@ class CellSequencerNode(Node):
             raise RuntimeError(f"fixture faults remain before {trial.name} #{trial.trial}: {remaining}")
 
     def _clear_faults(self) -> str:
-        """Clear the fixture faults whose cause is gone; the reason they remain, or ''."""
+        """Clear the fixture faults whose cause is gone; the reason they remain, or ''. A fixture
+        supervisor that does not answer is a fault itself: nobody watches the vacuum then."""
         if not self.reset_faults.wait_for_service(timeout_sec=5.0):
-            return ""                       # no fixture node: the arm's interlock still applies
+            return "no fixture/reset_faults service within 5 s: the fixture supervisor is not running"
         reply = wait_for_future(self.reset_faults.call_async(Trigger.Request()), 10.0, "reset_faults")
         return "" if reply.success else reply.message
 
@@ -155,15 +170,27 @@ class CellSequencerNode(Node):
                                  torque=trial.torque, rate=self.directional_rate)
         goal.target.x, goal.target.y, goal.target.z = (float(v) for v in trial.target)
         goal.direction.x, goal.direction.y, goal.direction.z = (float(v) for v in trial.direction)
-        handle = wait_for_future(self.arm.send_goal_async(
-            goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0, "goal response")
-        if not handle.accepted:
-            return OperationOutcome(False, "goal rejected by the arm")
-        response = wait_for_future(handle.get_result_async(), self.operation_timeout_s, "operation result")
+        self._renew_lease(now=True)         # the goal must find the lease running
+        self._leasing.set()
+        try:
+            handle = wait_for_future(self.arm.send_goal_async(
+                goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0, "goal response")
+            if not handle.accepted:
+                return OperationOutcome(False, "goal rejected by the arm")
+            response = wait_for_future(handle.get_result_async(), self.operation_timeout_s,
+                                       "operation result")
+        finally:
+            self._leasing.clear()
         result = response.result
         if trial.kind == "directional":
             return directional_outcome(bool(result.success), result.failure_reason)
         return OperationOutcome(bool(result.success), result.failure_reason)
+
+    def _renew_lease(self, now: bool = False) -> None:
+        """The timer renews the lease while an operation is outstanding; ``now`` publishes one
+        regardless (before the goal is sent)."""
+        if (now or self._leasing.is_set()) and self.context.ok():
+            self.lease_pub.publish(String(data=self.get_name()))
 
     def mark(self, trial, active):
         msg = TrialMarker(object=self.product.name, kind=trial.kind, name=trial.name,
@@ -184,7 +211,7 @@ class CellSequencerNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(CellSequencerNode, args=args)
+    return run_node(CellSequencerNode, args=args, errors={ValueError: (2, "cell_sequencer: invalid parameter")})
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-__all__ = ["NodeSpec", "SIM_BRIDGE_PARAMS", "SIM_SEQUENCER_PARAMS", "sim_cell", "real_cell"]
+__all__ = ["NodeSpec", "DEVICE_NICE", "SIM_BRIDGE_PARAMS", "SIM_SEQUENCER_PARAMS", "sim_cell", "real_cell"]
 
 
 @dataclass(frozen=True)
@@ -20,6 +20,15 @@ class NodeSpec:
     package: str
     executable: str     # what `ros2 run PACKAGE EXECUTABLE` starts
     params: dict
+    #: nice value for the process (negative = scheduled ahead of ordinary work; needs root or
+    #: CAP_SYS_NICE, else the process runs at the default priority). Device drivers and the
+    #: devices' simulator get one so that a busy machine does not silence a heartbeat or a
+    #: sensor stream that real hardware would keep sending.
+    nice: int = 0
+
+
+#: the nice value of the processes that stand for hardware or drive it (see NodeSpec.nice)
+DEVICE_NICE = -10
 
 
 #: The simulated arm moves faster than the bridge's real-cell defaults so that the paper's whole
@@ -75,14 +84,16 @@ def sim_cell(product: str, dev_dir: Path | str, screwdriver_port: int, bags_dir:
     return [
         NodeSpec("cell_twin", "cell_twin", "cell_twin",
                  {"product": product, "dynpick_link": dynpick, "hande_link": hande,
-                  "screwdriver_port": int(screwdriver_port), "can_interface": "udp_multicast"}),
-        NodeSpec("ft_sensor", "ft_sensor_node", "ft_sensor", {"port": dynpick, "simulate": False, "rate_hz": 50.0}),
+                  "screwdriver_port": int(screwdriver_port), "can_interface": "udp_multicast"},
+                 nice=DEVICE_NICE),
+        NodeSpec("ft_sensor", "ft_sensor_node", "ft_sensor", {"port": dynpick, "simulate": False, "rate_hz": 50.0},
+                 nice=DEVICE_NICE),
         NodeSpec("balloon_hand_io", "balloon_hand_io", "balloon_hand_io",
-                 {"simulate": False, "can_interface": "udp_multicast"}),
+                 {"simulate": False, "can_interface": "udp_multicast"}, nice=DEVICE_NICE),
         NodeSpec("iiwa_bridge", "iiwa_bridge", "iiwa_bridge",
                  {"backend": "sim", "tool": "both", "simulate_tools": False,
                   "screwdriver_url": f"http://127.0.0.1:{int(screwdriver_port)}/", "gripper_port": hande,
-                  **bridge}),
+                  **bridge}, nice=DEVICE_NICE),
         *_common(product, bags_dir, bag_name, layout_file, sequencer),
     ]
 
@@ -95,11 +106,12 @@ def real_cell(product: str, ft_port: str = "/dev/ttyUSB0", can_channel: str = "c
     the Hand-E's RS-485 port and the iiwa through its joint trajectory controller; every node
     with its real-cell defaults."""
     return [
-        NodeSpec("ft_sensor", "ft_sensor_node", "ft_sensor", {"port": ft_port, "simulate": False, "rate_hz": 50.0}),
+        NodeSpec("ft_sensor", "ft_sensor_node", "ft_sensor", {"port": ft_port, "simulate": False, "rate_hz": 50.0},
+                 nice=DEVICE_NICE),
         NodeSpec("balloon_hand_io", "balloon_hand_io", "balloon_hand_io",
-                 {"simulate": False, "can_interface": "socketcan", "can_channel": can_channel}),
+                 {"simulate": False, "can_interface": "socketcan", "can_channel": can_channel}, nice=DEVICE_NICE),
         NodeSpec("iiwa_bridge", "iiwa_bridge", "iiwa_bridge",
                  {"backend": "joint_trajectory", "tool": "both", "simulate_tools": False,
-                  "screwdriver_url": screwdriver_url, "gripper_port": gripper_port}),
+                  "screwdriver_url": screwdriver_url, "gripper_port": gripper_port}, nice=DEVICE_NICE),
         *_common(product, bags_dir, bag_name, layout_file, {}),
     ]

@@ -42,8 +42,10 @@ def _nodes(context):
     else:
         specs = real_cell(ft_port=arg["ft_port"], can_channel=arg["can_channel"],
                           screwdriver_url=arg["screwdriver_url"], gripper_port=arg["gripper_port"], **common)
+    # the device processes' priority (NodeSpec.nice); `nice` runs the node at its default priority
+    # where the user may not raise it
     return [Node(package=s.package, executable=s.executable, name=s.name, parameters=[s.params],
-                 output="screen") for s in specs]
+                 output="screen", **({"prefix": f"nice -n {s.nice}"} if s.nice else {})) for s in specs]
 
 
 def generate_launch_description():

@@ -6,6 +6,7 @@ two modules that record what the file hands them; the node lists themselves are 
 the console scripts each package really installs and against what `cell-bringup` starts.
 """
 import importlib.util
+import os
 import sys
 import types
 from importlib import metadata
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from cell_bringup.bringup import CellBringup
+from cell_bringup.bringup import CellBringup, NodeProcess
 from cell_bringup.node_specs import SIM_BRIDGE_PARAMS, SIM_SEQUENCER_PARAMS, real_cell, sim_cell
 
 LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "cell.launch.py"
@@ -60,6 +61,25 @@ def test_cell_bringup_starts_the_simulated_list(tmp_path):
     assert set(argv) == {s.name for s in sim_cell("screwdriver", tmp_path / "dev", 1)}
     assert "limits.ft_timeout_s:=0.5" in argv["iiwa_bridge"]
     assert f"output_dir:={(tmp_path / 'bags').resolve()}" in argv["recorder"]
+
+
+def test_the_device_processes_run_ahead_of_ordinary_work(tmp_path):
+    """Under load the simulated devices and their drivers must keep their heartbeats and streams
+    (a busy machine silenced the twin's CAN nodes: a false bus_error); the rest stays at 0."""
+    nice = {p.name: p.nice for p in CellBringup("screwdriver", tmp_path).plan()}
+    assert {n for n, v in nice.items() if v < 0} == {"cell_twin", "ft_sensor", "balloon_hand_io", "iiwa_bridge"}
+    assert {nice[n] for n in ("recorder", "planner", "cell_sequencer")} == {0}
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="only root may raise a process's priority")
+def test_cell_bringup_starts_a_device_process_at_its_nice_value(tmp_path):
+    cell = CellBringup("screwdriver", tmp_path)
+    probe = NodeProcess("probe", [sys.executable, "-c", "import os; print(os.getpriority(os.PRIO_PROCESS, 0))"],
+                        tmp_path / "probe.log", nice=-7)
+    cell.plan = lambda: [probe]
+    cell.start()
+    assert probe.popen.wait(20) == 0
+    assert probe.log_path.read_text().split() == ["-7"]
 
 
 # ---------------------------------------------------------------- the launch file itself
@@ -112,6 +132,7 @@ def test_launch_file_sim_runs_the_simulated_cell_with_its_parameters(monkeypatch
     for name, spec in expected.items():
         assert (nodes[name]["package"], nodes[name]["executable"]) == (spec.package, spec.executable)
         assert nodes[name]["parameters"] == [spec.params]
+        assert nodes[name].get("prefix") == (f"nice -n {spec.nice}" if spec.nice else None)
 
 
 def test_launch_file_real_runs_the_real_devices(monkeypatch):
