@@ -96,14 +96,35 @@ class CellBringup:
         (self.run_dir / "logs").mkdir(parents=True, exist_ok=True)
         (self.run_dir / "dev").mkdir(parents=True, exist_ok=True)
         for proc in self.plan():
-            log = open(proc.log_path, "w")
-            proc.popen = subprocess.Popen(proc.argv, stdout=log, stderr=subprocess.STDOUT,
-                                          stdin=subprocess.DEVNULL, start_new_session=True,
-                                          preexec_fn=_set_nice(proc.nice))
+            self._launch(proc, wait_for_devices_s)
             self.processes.append(proc)
-            if proc.name == "cell_twin":  # the devices must exist before their drivers start
-                self._wait_for_paths([self.run_dir / "dev" / "dynpick", self.run_dir / "dev" / "hande"],
-                                     wait_for_devices_s, proc)
+
+    def _launch(self, proc: NodeProcess, wait_for_devices_s: float, log_mode: str = "w") -> None:
+        log = open(proc.log_path, log_mode)
+        proc.popen = subprocess.Popen(proc.argv, stdout=log, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                      preexec_fn=_set_nice(proc.nice))
+        if proc.name == "cell_twin":  # the devices must exist before their drivers start
+            devices = [self.run_dir / "dev" / "dynpick", self.run_dir / "dev" / "hande"]
+            self._wait_for_paths(devices, wait_for_devices_s, proc)
+
+    def restart(self, name: str, wait_for_devices_s: float = 30.0) -> None:
+        """Start the process ``name`` again after it ended (killed, crashed, or stop(name)), with
+        the same command line; its log is appended to."""
+        proc = next(p for p in self.processes if p.name == name)
+        if proc.alive():
+            raise RuntimeError(f"{name} is still running")
+        if name == "cell_twin":                     # its new devices are waited for anew
+            for link in ("dynpick", "hande"):
+                (self.run_dir / "dev" / link).unlink(missing_ok=True)
+        self._launch(proc, wait_for_devices_s, log_mode="a")
+
+    def kill(self, name: str) -> None:
+        """SIGKILL the process ``name`` (fault injection: no clean shutdown) and reap it."""
+        proc = next(p for p in self.processes if p.name == name)
+        if proc.alive():
+            os.killpg(proc.popen.pid, signal.SIGKILL)
+            proc.popen.wait(10)
 
     def _wait_for_paths(self, paths, timeout_s, proc):
         deadline = time.monotonic() + timeout_s
