@@ -24,6 +24,13 @@ Wire format of one data frame (27 bytes)::
     HHHH   ADC count of Fx, Fy, Fz, Mx, My, Mz in hexadecimal; 8192 (0x2000) is zero load
 
 Units: forces in N, torques in N·m, sensitivities in LSB/N and LSB/N·m, in the sensor frame.
+
+The frame has no checksum. A corruption that leaves 25 decimal/hex characters between CR LF
+(one hex digit turned into another) decodes as a valid frame; only what is *not* a digit, a
+wrong length or a lost terminator is caught here (:class:`FrameParser`). The count range
+(:func:`counts_in_range`: a 14-bit ADC never reports more than 0x3FFF, so a first hex digit of
+4..F is corruption) and the physical rate limit of
+:class:`~ft_sensor_node.plausibility.PlausibilityFilter` catch part of the rest.
 """
 from __future__ import annotations
 
@@ -170,6 +177,15 @@ def wrench_to_counts(wrench: Sequence[float], sensitivities: Sequence[float]) ->
     return tuple(out)  # type: ignore[return-value]
 
 
+def counts_in_range(counts: Sequence[int]) -> bool:
+    """True when every count is one a 14-bit DynPick can report (0..COUNT_MAX).
+
+    Four hex digits can carry up to 0xFFFF; a count above 0x3FFF cannot come from the ADC, so
+    such a frame was corrupted on the line (the frame has no checksum to say so).
+    """
+    return all(0 <= int(c) <= COUNT_MAX for c in counts)
+
+
 def tick_gap(previous: int, current: int) -> int:
     """Frames missing between two consecutive ticks (modulo 10; 0 when in sequence)."""
     return (current - previous - 1) % TICK_MODULUS
@@ -181,7 +197,8 @@ class FrameParser:
     Feed it whatever the serial port returned; it returns the frames completed so far. Bytes
     between two CR LF that do not form exactly one valid frame (garbage, a frame with a corrupted
     digit, a frame truncated by a stall) are discarded as one *garbled* line: nothing is guessed,
-    so no undecodable value ever leaves the parser.
+    so no undecodable value ever leaves the parser. A corrupted digit that is still a hex digit
+    is not seen here (no checksum): see :func:`counts_in_range` and the plausibility filter.
 
     Attributes:
         frames_ok: frames decoded.

@@ -5,8 +5,10 @@ Wiring only; the work is in :mod:`~ft_sensor_node.sensor_loop` (reader thread, r
 
 Topics (relative names; default namespace shown):
     /ft_sensor/wrench   geometry_msgs/msg/WrenchStamped, reliable, keep-last ``qos_depth``,
-                        transient-local unless ``qos_transient_local`` is false; stamped when
-                        the frame was read; software tare applied.
+                        transient-local unless ``qos_transient_local`` is false; header.stamp is
+                        the honest sample time (ROS clock; never later than the read), and no
+                        sample older than ``max_sample_age_s`` or implausible is published;
+                        software tare applied.
     /diagnostics        diagnostic_msgs/msg/DiagnosticArray, every ``diagnostics_period_s``.
 Services:
     /ft_sensor/tare     std_srvs/srv/Trigger: offset = mean of ``tare_samples`` stationary samples
@@ -18,6 +20,7 @@ the sensor, so ``ros2 run ft_sensor_node ft_sensor`` works on the simulated cell
 from __future__ import annotations
 
 import json
+import math
 import threading
 import time
 from typing import List, Optional
@@ -34,7 +37,9 @@ from std_srvs.srv import Trigger
 
 from ft_sensor_node.dynpick_driver import Sample
 from ft_sensor_node.errors import ConfigError
-from ft_sensor_node.sensor_loop import MAX_RATE_HZ, SensorLoop
+from ft_sensor_node.plausibility import DEFAULT_MAX_FORCE_RATE_N_S, DEFAULT_MAX_TORQUE_RATE_NM_S
+from ft_sensor_node.sensor_loop import (DEFAULT_CONTINUOUS_RATE_HZ, DEFAULT_MAX_SAMPLE_AGE_S,
+                                        MAX_RATE_HZ, SensorLoop)
 from ft_sensor_node.sim.dynpick_emulator import DynPickEmulator
 from ft_sensor_node.tare import SoftwareTare
 
@@ -58,6 +63,13 @@ def _float(name: str, value) -> float:
     return float(value)
 
 
+def _positive(name: str, value) -> float:
+    f = _float(name, value)
+    if not (math.isfinite(f) and f > 0):
+        raise ConfigError(f"parameter {name}: must be finite and > 0, got {value!r}")
+    return f
+
+
 class FtSensorNode(Node):
     """Publishes ``WrenchStamped`` from a DynPick (real or simulated)."""
 
@@ -73,6 +85,17 @@ class FtSensorNode(Node):
         p("continuous", False, _descriptor("use the sensor's continuous output (S/E)"))
         p("read_timeout_s", 0.05, _descriptor("longest wait for one frame, s", number=True))
         p("reconnect_period_s", 1.0, _descriptor("wait between reconnect attempts, s", number=True))
+        p("max_sample_age_s", DEFAULT_MAX_SAMPLE_AGE_S, _descriptor(
+            "a sample older than this (honest stamp vs now) is dropped, never published, s",
+            number=True))
+        p("max_force_rate_n_s", DEFAULT_MAX_FORCE_RATE_N_S, _descriptor(
+            "plausibility: largest force change between samples, N/s (beyond: held, dropped "
+            "unless the next sample confirms it)", number=True))
+        p("max_torque_rate_nm_s", DEFAULT_MAX_TORQUE_RATE_NM_S, _descriptor(
+            "plausibility: largest torque change between samples, N·m/s", number=True))
+        p("continuous_rate_hz", DEFAULT_CONTINUOUS_RATE_HZ, _descriptor(
+            "the sensor's output rate in continuous mode, Hz (stamps of a burst's older frames)",
+            number=True))
         p("qos_depth", 1000, _descriptor("keep-last depth of the reliable wrench publisher"))
         p("qos_transient_local", True, _descriptor(
             "offer the wrench transient-local, so a recorder that subscribes late still gets "
@@ -134,11 +157,17 @@ class FtSensorNode(Node):
         self._dropped_at_shutdown = 0
         self._count_lock = threading.Lock()
 
+        max_age = _positive("max_sample_age_s", g("max_sample_age_s"))
+        force_rate = _positive("max_force_rate_n_s", g("max_force_rate_n_s"))
+        torque_rate = _positive("max_torque_rate_nm_s", g("max_torque_rate_nm_s"))
+        cont_rate = _positive("continuous_rate_hz", g("continuous_rate_hz"))
         self.loop = SensorLoop(
             port, rate_hz, self._on_sample, sensitivities=sens or None,
             reconnect_period_s=_float("reconnect_period_s", g("reconnect_period_s")),
             continuous=bool(g("continuous")),
             frame_timeout_s=_float("read_timeout_s", g("read_timeout_s")),
+            max_sample_age_s=max_age, max_force_rate_n_s=force_rate,
+            max_torque_rate_nm_s=torque_rate, continuous_rate_hz=cont_rate,
             clock=lambda: self.get_clock().now().nanoseconds, log=self._log)
 
         self.tare_srv = self.create_service(Trigger, "ft_sensor/tare", self._on_tare,
@@ -147,6 +176,7 @@ class FtSensorNode(Node):
         if not self._diag_period > 0:
             raise ConfigError(f"parameter diagnostics_period_s: must be > 0, got {self._diag_period}")
         self._diag_last = (time.monotonic(), 0)
+        self._diag_drops = (0, 0, 0)   # stale, implausible, backlog frames at the last report
         self._rate_measured = 0.0
         self.diag_timer = self.create_timer(self._diag_period, self._publish_diagnostics,
                                             callback_group=MutuallyExclusiveCallbackGroup())
@@ -156,7 +186,9 @@ class FtSensorNode(Node):
             f"continuous={bool(g('continuous'))} qos=reliable/keep_last({depth})/"
             f"{'transient_local' if g('qos_transient_local') else 'volatile'} "
             f"tare_samples={g('tare_samples')} tare_hardware={g('tare_hardware')} "
-            f"reconnect_period_s={g('reconnect_period_s')}")
+            f"reconnect_period_s={g('reconnect_period_s')} max_sample_age_s={max_age:g} "
+            f"max_force_rate_n_s={force_rate:g} max_torque_rate_nm_s={torque_rate:g} "
+            f"continuous_rate_hz={cont_rate:g}")
         self.loop.start()
 
     # ---------------------------------------------------------------- parameters
@@ -257,12 +289,28 @@ class FtSensorNode(Node):
         if now > t0:
             self._rate_measured = (published - n0) / (now - t0)
         self._diag_last = (now, published)
+        drops = (st.samples_dropped_stale, st.samples_dropped_implausible,
+                 st.backlog_frames_discarded)
+        recent = [b - a for a, b in zip(self._diag_drops, drops)]
+        self._diag_drops = drops
+        # the data is stale when the newest published sample is older than the bound plus the
+        # sampling period (the gap that is normal between two samples)
+        stale_after = st.max_sample_age_s + 1.0 / self.loop.rate_hz
+        age = st.last_sample_age_s
         status = DiagnosticStatus()
         status.name = f"{self.get_name()}: DynPick"
         status.hardware_id = st.device.product_info if st.device else st.port
         if not st.connected:
             status.level = DiagnosticStatus.ERROR
             status.message = f"disconnected: {st.last_error}" if st.last_error else "disconnected"
+        elif age is None or age > stale_after:
+            status.level = DiagnosticStatus.ERROR
+            status.message = ("stale: no sample published yet" if age is None else
+                              f"stale: last sample {age:.3f} s old (bound {st.max_sample_age_s:g} s)")
+        elif any(recent):
+            status.level = DiagnosticStatus.WARN
+            status.message = (f"dropped in the last {self._diag_period:g} s: {recent[0]} stale, "
+                              f"{recent[1]} implausible, {recent[2]} backlog frames discarded")
         elif self._rate_measured < 0.8 * self.loop.rate_hz and not st.continuous:
             status.level = DiagnosticStatus.WARN
             status.message = f"rate {self._rate_measured:.1f} Hz below {self.loop.rate_hz:g} Hz"
@@ -277,6 +325,18 @@ class FtSensorNode(Node):
             "timeouts": str(st.timeouts), "tick_gaps": str(st.tick_gaps),
             "overruns": str(st.overruns), "connects": str(st.connects),
             "disconnects": str(st.disconnects), "last_error": st.last_error,
+            "max_sample_age_s": f"{st.max_sample_age_s:g}",
+            "last_sample_age_s": "" if age is None else f"{age:.4f}",
+            "last_delivery_age_s": ("" if st.last_delivery_age_s is None
+                                    else f"{st.last_delivery_age_s:.4f}"),
+            "samples_dropped_stale": str(st.samples_dropped_stale),
+            "samples_dropped_implausible": str(st.samples_dropped_implausible),
+            "samples_dropped_out_of_range": str(st.samples_dropped_out_of_range),
+            "samples_dropped_jump": str(st.samples_dropped_jump),
+            "steps_confirmed": str(st.steps_confirmed),
+            "backlog_bytes_discarded": str(st.backlog_bytes_discarded),
+            "backlog_frames_discarded": str(st.backlog_frames_discarded),
+            "input_backlog_bytes": str(st.input_backlog_bytes),
             "sensitivities": ",".join(f"{s:g}" for s in st.device.sensitivities) if st.device else "",
             "tare_offset": ",".join(f"{o:.6g}" for o in off),
         }
@@ -294,7 +354,13 @@ class FtSensorNode(Node):
         return {"published": self.published, "read": st.samples, "dropped_at_shutdown": dropped,
                 "frames_garbled": st.frames_garbled,
                 "timeouts": st.timeouts, "tick_gaps": st.tick_gaps, "overruns": st.overruns,
-                "connects": st.connects, "disconnects": st.disconnects}
+                "connects": st.connects, "disconnects": st.disconnects,
+                "samples_dropped_stale": st.samples_dropped_stale,
+                "samples_dropped_out_of_range": st.samples_dropped_out_of_range,
+                "samples_dropped_jump": st.samples_dropped_jump,
+                "steps_confirmed": st.steps_confirmed,
+                "backlog_bytes_discarded": st.backlog_bytes_discarded,
+                "backlog_frames_discarded": st.backlog_frames_discarded}
 
     def destroy_node(self):
         self.loop.stop()

@@ -5,6 +5,14 @@ dedicated thread, so a 1 kHz sample rate does not depend on an executor's timer 
 decoded sample goes to ``on_sample(sample)``; frames that could not be decoded, timeouts and
 disconnects are only counted and reported through ``log(level, text)``, never delivered.
 Plain Python: the node passes callbacks that publish.
+
+Before a sample is delivered it passes two gates, because a consumer (the arm's force limits)
+acts on it as on the present load:
+
+1. the :class:`~ft_sensor_node.plausibility.PlausibilityFilter` (count range, rate limit);
+2. the age bound: a sample whose honest stamp (see :mod:`~ft_sensor_node.dynpick_driver`) is
+   more than ``max_sample_age_s`` older than the clock at delivery is dropped and counted
+   (``samples_dropped_stale``), so a backlog that arrives late never comes out as new data.
 """
 from __future__ import annotations
 
@@ -14,13 +22,21 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
+import math
+
 from ft_sensor_node.dynpick_driver import DeviceInfo, DynPickDriver, Sample
 from ft_sensor_node.errors import (ConfigError, DeviceDisconnectedError, DynPickError,
                                    DynPickTimeoutError, FrameError)
+from ft_sensor_node.plausibility import (DEFAULT_MAX_FORCE_RATE_N_S, DEFAULT_MAX_TORQUE_RATE_NM_S,
+                                         PlausibilityFilter)
 from ft_sensor_node.serial_transport import SerialTransport
 
 MAX_RATE_HZ = 1000.0
 MAX_CATCH_UP = 20
+DEFAULT_MAX_SAMPLE_AGE_S = 0.1
+"""A sample older than this at delivery is dropped [s] (the arm's force limits act on it)."""
+DEFAULT_CONTINUOUS_RATE_HZ = 1000.0
+"""Output rate of the DynPick in continuous mode [Hz] (the emulator's default too)."""
 
 LogFn = Callable[[str, str], None]
 
@@ -45,6 +61,21 @@ class LoopStatus:
     connects: int
     disconnects: int
     last_error: str
+    backlog_bytes_discarded: int = 0    # late bytes drained before requests / older frames of a burst
+    backlog_frames_discarded: int = 0   # complete frames among them
+    input_backlog_bytes: int = 0        # bytes the OS had buffered at the last read
+    samples_dropped_stale: int = 0      # older than max_sample_age_s at delivery
+    samples_dropped_out_of_range: int = 0
+    samples_dropped_jump: int = 0
+    steps_confirmed: int = 0            # rate-limit jumps confirmed by the next sample (published)
+    max_sample_age_s: float = DEFAULT_MAX_SAMPLE_AGE_S
+    last_stamp_ns: Optional[int] = None  # stamp of the last delivered sample (the loop's clock)
+    last_sample_age_s: Optional[float] = None  # clock now - last_stamp_ns, at status() [s]
+    last_delivery_age_s: Optional[float] = None  # that sample's age when it was delivered [s]
+
+    @property
+    def samples_dropped_implausible(self) -> int:
+        return self.samples_dropped_out_of_range + self.samples_dropped_jump
 
 
 class SensorLoop:
@@ -63,6 +94,11 @@ class SensorLoop:
         continuous: use the sensor's continuous output (``S``) instead of ``R`` polling; if
             no frame comes, the loop falls back to polling.
         frame_timeout_s: longest wait for one frame [s].
+        max_sample_age_s: samples older than this at delivery are dropped [s].
+        max_force_rate_n_s, max_torque_rate_nm_s: rate limits of the plausibility filter
+            [N/s, N·m/s].
+        continuous_rate_hz: the sensor's output rate in continuous mode [Hz]; older frames of
+            a burst are stamped one period earlier per tick.
         clock: stamps samples [ns]; the node passes its ROS clock.
         log: ``log(level, text)`` with level in debug/info/warn/error.
         transport_factory: builds the transport from the port (the seam tests may replace).
@@ -71,10 +107,19 @@ class SensorLoop:
     def __init__(self, port: str, rate_hz: float, on_sample: Callable[[Sample], None], *,
                  sensitivities: Optional[Sequence[float]] = None, reconnect_period_s: float = 1.0,
                  continuous: bool = False, frame_timeout_s: float = 0.05,
+                 max_sample_age_s: float = DEFAULT_MAX_SAMPLE_AGE_S,
+                 max_force_rate_n_s: float = DEFAULT_MAX_FORCE_RATE_N_S,
+                 max_torque_rate_nm_s: float = DEFAULT_MAX_TORQUE_RATE_NM_S,
+                 continuous_rate_hz: float = DEFAULT_CONTINUOUS_RATE_HZ,
                  clock: Callable[[], int] = time.time_ns, log: LogFn = _no_log,
                  transport_factory: Callable[[str], SerialTransport] = SerialTransport):
         if not 0.0 < float(rate_hz) <= MAX_RATE_HZ:
             raise ConfigError(f"rate_hz must be in (0, {MAX_RATE_HZ:g}], got {rate_hz!r}")
+        for name, value in (("max_sample_age_s", max_sample_age_s),
+                            ("continuous_rate_hz", continuous_rate_hz)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be finite and > 0, got {value!r}")
         if not float(reconnect_period_s) > 0.0:
             raise ConfigError(f"reconnect_period_s must be > 0, got {reconnect_period_s!r}")
         if not float(frame_timeout_s) > 0.0:
@@ -88,6 +133,14 @@ class SensorLoop:
         self.log = log
         self.driver = DynPickDriver(transport_factory(port), sensitivities, clock=clock)
         self.driver.frame_timeout_s = float(frame_timeout_s)
+        self.driver.continuous_period_s = 1.0 / float(continuous_rate_hz)
+        self.max_sample_age_s = float(max_sample_age_s)
+        self._max_age_ns = int(self.max_sample_age_s * 1e9)
+        self.plausibility = PlausibilityFilter(max_force_rate_n_s, max_torque_rate_nm_s)
+        self.clock = clock
+        self._stale = 0
+        self._last_stamp_ns: Optional[int] = None
+        self._last_delivery_age_s: Optional[float] = None
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self._commands: "queue.Queue[tuple[str, threading.Event, list]]" = queue.Queue()
@@ -126,7 +179,18 @@ class SensorLoop:
                 samples=self._delivered, frames_garbled=d.stats.frames_garbled,
                 timeouts=d.stats.timeouts, tick_gaps=d.stats.tick_gaps, overruns=self._overruns,
                 connects=d.stats.connects, disconnects=d.stats.disconnects,
-                last_error=self._last_error)
+                last_error=self._last_error,
+                backlog_bytes_discarded=d.stats.backlog_bytes_discarded,
+                backlog_frames_discarded=d.stats.backlog_frames_discarded,
+                input_backlog_bytes=d.input_backlog_bytes,
+                samples_dropped_stale=self._stale,
+                samples_dropped_out_of_range=self.plausibility.stats.out_of_range,
+                samples_dropped_jump=self.plausibility.stats.jumps,
+                steps_confirmed=self.plausibility.stats.steps_confirmed,
+                max_sample_age_s=self.max_sample_age_s, last_stamp_ns=self._last_stamp_ns,
+                last_sample_age_s=(None if self._last_stamp_ns is None
+                                   else (self.clock() - self._last_stamp_ns) / 1e9),
+                last_delivery_age_s=self._last_delivery_age_s)
 
     # ---------------------------------------------------------------- thread
     def _error(self, level: str, text: str) -> None:
@@ -143,6 +207,7 @@ class SensorLoop:
             ok = False
             if name == "offset_reset" and self.driver.connected:
                 self.driver.reset_offset()
+                self.plausibility.reset()    # the zero moves: a step is expected, not corruption
                 ok = True
             result.append(ok)
             done.set()
@@ -159,11 +224,22 @@ class SensorLoop:
         src = "device ('p')" if info.sensitivities_from_device else "parameter"
         self.log("info", f"DynPick connected on {self.port}: {info.product_info!r}; sensitivities "
                          f"{list(info.sensitivities)} LSB/N, LSB/N·m from {src}")
+        self.plausibility.reset()
         if self.want_continuous:
             self.driver.start_continuous()
         return True
 
+    def _accept(self, sample: Sample) -> None:
+        """Pass a driver sample through the plausibility filter and the age bound."""
+        for s in self.plausibility.push(sample):
+            self._deliver(s)
+
     def _deliver(self, sample: Sample) -> None:
+        age_ns = self.clock() - sample.stamp_ns
+        if age_ns > self._max_age_ns:
+            with self._lock:
+                self._stale += 1
+            return
         try:
             self.on_sample(sample)
         except Exception as exc:  # a failing consumer must not stop the sensor
@@ -171,6 +247,8 @@ class SensorLoop:
             return
         with self._lock:
             self._delivered += 1
+            self._last_stamp_ns = sample.stamp_ns
+            self._last_delivery_age_s = age_ns / 1e9
 
     def _run(self) -> None:
         period = 1.0 / self.rate_hz
@@ -211,7 +289,7 @@ class SensorLoop:
                         next_t += skipped * period
                     # a shorter delay is caught up: the next requests go out back to back
                     sample = self.driver.read_once()
-                self._deliver(sample)
+                self._accept(sample)
             except (DynPickTimeoutError, FrameError) as exc:
                 self.log("debug", str(exc))
             except DeviceDisconnectedError as exc:

@@ -103,6 +103,15 @@ class SerialTransport:
             self.close()
             raise DeviceDisconnectedError(f"read from {self.port} failed: {exc}") from exc
 
+    def in_waiting(self) -> int:
+        """Bytes received by the OS and not read yet (the input backlog), without reading them."""
+        ser = self._require()
+        try:
+            return int(ser.in_waiting)
+        except (serial.SerialException, OSError) as exc:
+            self.close()
+            raise DeviceDisconnectedError(f"read from {self.port} failed: {exc}") from exc
+
     def discard_input(self) -> None:
         """Drop bytes received but not read yet."""
         ser = self._require()

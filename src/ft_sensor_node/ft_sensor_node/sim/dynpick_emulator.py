@@ -14,8 +14,12 @@ solver. Gaussian noise (N, N·m) and 14-bit saturation are applied before quanti
 Faults, injected from any thread: :meth:`garbage` (random bytes before the next output),
 :meth:`corrupt` (next frames get a non-hex digit), :meth:`drop` (next frames are counted but not
 sent, so the tick counter shows a gap), :meth:`stall` (no answers for a while, requests
-lost), :meth:`disconnect` / :meth:`reconnect` (the pty disappears, like an unplugged USB
-adapter, and a new one appears; give ``link_path`` for a stable device path across them).
+lost), :meth:`hold` (answers and streamed frames are sampled as usual but withheld for a while,
+then sent all at once: a late burst, like a stalled USB adapter releasing its buffer),
+:meth:`replace_counts` (the next frames carry given counts: a corruption that is still valid
+hex, which the frame format cannot detect), :meth:`disconnect` / :meth:`reconnect` (the pty
+disappears, like an unplugged USB adapter, and a new one appears; give ``link_path`` for a
+stable device path across them).
 
 Example::
 
@@ -116,6 +120,9 @@ class EmulatorStats:
     garbage_bytes: int = 0
     requests_lost_in_stall: int = 0
     disconnects: int = 0
+    frames_held: int = 0         # frames withheld by hold() (sent later, in the burst)
+    bursts: int = 0              # held output released at once
+    frames_replaced: int = 0     # frames whose counts replace_counts() set
 
 
 class DynPickEmulator:
@@ -162,6 +169,10 @@ class DynPickEmulator:
         self._corrupt_next = 0
         self._drop_next = 0
         self._stall_until = 0.0
+        self._hold_until = 0.0
+        self._held = bytearray()
+        self._held_frames = 0
+        self._replace: list = []
         self._continuous = False
 
         self._t0 = time.monotonic()
@@ -272,6 +283,25 @@ class DynPickEmulator:
         with self._lock:
             self._stall_until = max(self._stall_until, time.monotonic() + float(seconds))
 
+    def hold(self, seconds: float) -> None:
+        """Withhold every output for ``seconds``, then send it all at once (a late burst).
+
+        Unlike :meth:`stall`, requests are answered (sampled when they arrive, ticks consumed)
+        and continuous frames keep being produced; they only reach the line when the hold ends.
+        """
+        with self._lock:
+            self._hold_until = max(self._hold_until, time.monotonic() + float(seconds))
+        self._wake()
+
+    def replace_counts(self, counts: Sequence[int], frames: int = 1) -> None:
+        """Send ``counts`` (six, 0..0xFFFF) instead of the measured ones in the next ``frames``
+        frames: a corrupted line that is still a well-formed frame (the format has no checksum)."""
+        c = tuple(int(x) for x in counts)
+        if len(c) != 6 or not all(0 <= x <= 0xFFFF for x in c):
+            raise ConfigError(f"replace_counts: expected 6 counts in 0..0xFFFF, got {counts!r}")
+        with self._lock:
+            self._replace.extend([c] * int(frames))
+
     def disconnect(self) -> None:
         """Make the device vanish: the pty closes (the peer's reads fail), the link goes."""
         if self._master is not None:
@@ -331,6 +361,9 @@ class DynPickEmulator:
                 except OSError:
                     pass
         self._slave_path = None
+        with self._lock:        # what the line held is lost with it
+            self._held.clear()
+            self._held_frames = 0
 
     def _frame_bytes(self) -> Optional[bytes]:
         """Sample the source now and build the next frame (None when it is to be dropped)."""
@@ -345,13 +378,18 @@ class DynPickEmulator:
             corrupt = self._corrupt_next > 0
             if corrupt and not drop:
                 self._corrupt_next -= 1
+            replaced = self._replace.pop(0) if self._replace and not drop else None
             nf, nt = self.noise_force_n, self.noise_torque_nm
             noisy = [w[i] - offset[i] + (self._rng.gauss(0.0, nf if i < 3 else nt)
                                          if (nf if i < 3 else nt) > 0 else 0.0) for i in range(6)]
         if drop:
             self.stats.frames_dropped += 1
             return None
-        frame = bytearray(proto.encode_frame(tick, proto.wrench_to_counts(noisy, self.sensitivities)))
+        counts = proto.wrench_to_counts(noisy, self.sensitivities)
+        if replaced is not None:
+            counts = replaced
+            self.stats.frames_replaced += 1
+        frame = bytearray(proto.encode_frame(tick, counts))
         if corrupt:
             frame[1 + self._rng.randrange(24)] = ord("G")
             self.stats.frames_corrupted += 1
@@ -367,6 +405,15 @@ class DynPickEmulator:
         master = self._master
         if master is None:
             return
+        with self._lock:
+            holding = time.monotonic() < self._hold_until or bool(self._held)
+            if holding:     # keep the order: behind what is held already
+                self._held.extend(out)
+                self._held_frames += 1 if is_frame else 0
+        if holding:
+            if is_frame:
+                self.stats.frames_held += 1
+            return
         try:
             written = os.write(master, out)
         except BlockingIOError:
@@ -381,6 +428,40 @@ class DynPickEmulator:
             else:
                 # the line is full (nobody reads): a real UART would lose the frame too
                 self.stats.frames_dropped += 1
+
+    def _wake(self) -> None:
+        if self._wake_w is not None:
+            try:
+                os.write(self._wake_w, b"h")
+            except OSError:
+                pass
+
+    def _release_held(self) -> Optional[float]:
+        """Write held output once the hold is over; returns s until the hold ends (None: none)."""
+        with self._lock:
+            left = self._hold_until - time.monotonic()
+            if left > 0:
+                return left
+            if not self._held:
+                return None
+            out = bytes(self._held)
+            frames = self._held_frames
+        master = self._master
+        if master is None:
+            return None
+        try:
+            written = os.write(master, out)   # all at once, as far as the line takes it
+        except BlockingIOError:
+            written = 0
+        except OSError:
+            return None
+        with self._lock:
+            del self._held[:written]
+            if not self._held:
+                self._held_frames = 0
+                self.stats.frames_emitted += frames
+                self.stats.bursts += 1
+        return None if written >= len(out) else 0.001
 
     def _stalled(self) -> bool:
         with self._lock:
@@ -427,12 +508,22 @@ class DynPickEmulator:
             else:
                 timeout = 0.5
                 next_frame = now
+            held_left = self._release_held()
+            if held_left is not None:
+                timeout = min(timeout, held_left)
             try:
                 ready, _, _ = select.select([master, wake], [], [], timeout)
             except (OSError, ValueError):
                 return
-            if wake in ready or not self._running:
+            if not self._running:
                 return
+            if wake in ready:
+                try:
+                    os.read(wake, 64)
+                except OSError:
+                    return
+                if not self._running:
+                    return
             if master in ready:
                 try:
                     data = os.read(master, 4096)
