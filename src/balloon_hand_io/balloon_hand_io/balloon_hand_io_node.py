@@ -24,7 +24,8 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_srvs.srv import Trigger
+from std_msgs.msg import Bool
+from std_srvs.srv import SetBool, Trigger
 
 from fixture_msgs.action import ApplyLayout, Grip
 from fixture_msgs.msg import FixtureFault, FixtureLayout, FixtureState, HandCommand, HandState
@@ -39,7 +40,10 @@ from .watchdog import Fault
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-READ_ONLY = ("config_file", "can_interface", "can_channel", "can_bitrate", "simulate")
+ARM_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.VOLATILE)
+READ_ONLY = ("config_file", "can_interface", "can_channel", "can_bitrate", "simulate", "require_arming",
+             "arm_status_topic")
 _LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
 
 
@@ -74,9 +78,13 @@ class BalloonHandIoNode(Node):
         self.declare_parameter("diagnostics_rate_hz", 1.0)
         self.declare_parameter("holding_threshold_pa", 0.0)
         self.declare_parameter("grip_timeout_s", 0.0)
+        self.declare_parameter("require_arming", True)
+        self.declare_parameter("arm_status_topic", "iiwa/operation_active")
+        self.declare_parameter("arm_status_timeout_s", 0.5)
         p = {name: self.get_parameter(name).value for name in (
             "config_file", "can_interface", "can_channel", "can_bitrate", "simulate", "state_rate_hz",
-            "diagnostics_rate_hz", "holding_threshold_pa", "grip_timeout_s")}
+            "diagnostics_rate_hz", "holding_threshold_pa", "grip_timeout_s", "require_arming",
+            "arm_status_topic", "arm_status_timeout_s")}
         self._check_tunables(p)
         config_path = p["config_file"] or str(default_config_path())
         self.config: FixtureConfig = load_config(config_path)
@@ -94,7 +102,10 @@ class BalloonHandIoNode(Node):
         if p["simulate"]:
             self.sim = VirtualFixture(self.config).start(self.bus)
         self.fixture = Fixture(self.config, self.bus, holding_threshold_pa=p["holding_threshold_pa"] or None,
-                               grip_timeout_s=p["grip_timeout_s"] or None)
+                               grip_timeout_s=p["grip_timeout_s"] or None,
+                               require_arming=bool(p["require_arming"]),
+                               arm_status_timeout_s=p["arm_status_timeout_s"],
+                               arm_status_source=p["arm_status_topic"])
         self.fixture.on_fault.append(self._publish_fault)
         self.fixture.on_cleared.append(self._publish_clear)
         self._models: dict[int, str] = {}
@@ -109,6 +120,9 @@ class BalloonHandIoNode(Node):
         self.create_subscription(FixtureLayout, "fixture/layout", self._on_layout, LATCHED)
         self.create_subscription(HandCommand, "fixture/command", self._on_command, 10, callback_group=group)
         self.create_service(Trigger, "fixture/reset_faults", self._on_reset, callback_group=group)
+        self.create_service(SetBool, "fixture/arm", self._on_arm, callback_group=group)
+        self.create_subscription(Bool, p["arm_status_topic"], lambda msg: self.fixture.set_arm_status(msg.data),
+                                 ARM_STATUS_QOS, callback_group=group)
         self.apply_server = ActionServer(
             self, ApplyLayout, "fixture/apply_layout", execute_callback=self._execute_apply,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
@@ -128,7 +142,9 @@ class BalloonHandIoNode(Node):
             f"balloon_hand_io parameters: config_file={config_path} can_interface={self.bus.interface} "
             f"can_channel={self.bus.channel} can_bitrate={self.bus.bitrate} simulate={p['simulate']} "
             f"state_rate_hz={p['state_rate_hz']} holding_threshold_pa={self.fixture.holding_threshold_pa} "
-            f"grip_timeout_s={self.fixture.grip_timeout_s} hands={self.config.hand_ids}")
+            f"grip_timeout_s={self.fixture.grip_timeout_s} require_arming={self.fixture.interlock.require_arming} "
+            f"arm_status_topic={p['arm_status_topic']} arm_status_timeout_s={p['arm_status_timeout_s']} "
+            f"hands={self.config.hand_ids}")
         self.fixture.start_background(on_error=lambda exc: self.get_logger().error(
             f"fixture not connected: {exc}; retrying"))
 
@@ -143,6 +159,10 @@ class BalloonHandIoNode(Node):
         for name in ("holding_threshold_pa", "grip_timeout_s"):
             if p.get(name) is not None and p[name] < 0.0:
                 raise ConfigError("<parameters>", name, p[name], "must be >= 0 (0 = value from the YAML file)")
+        if p.get("arm_status_timeout_s") is not None and not p["arm_status_timeout_s"] > 0.0:
+            raise ConfigError("<parameters>", "arm_status_timeout_s", p["arm_status_timeout_s"], "must be > 0 s")
+        if p.get("arm_status_topic") is not None and not p["arm_status_topic"]:
+            raise ConfigError("<parameters>", "arm_status_topic", p["arm_status_topic"], "must not be empty")
         if p.get("can_interface") is not None and p["can_interface"] not in INTERFACES:
             raise ConfigError("<parameters>", "can_interface", p["can_interface"],
                               f"must be one of {', '.join(INTERFACES)}")
@@ -163,6 +183,8 @@ class BalloonHandIoNode(Node):
                 self.fixture.holding_threshold_pa = param.value or self.config.vacuum.holding_threshold_pa
             elif param.name == "grip_timeout_s":
                 self.fixture.grip_timeout_s = param.value or self.config.vacuum.grip_timeout_s
+            elif param.name == "arm_status_timeout_s":
+                self.fixture.interlock.arm_status_timeout_s = float(param.value)
             elif param.name == "state_rate_hz":
                 self.state_timer.timer_period_ns = int(1e9 / param.value)
                 self.state_timer.reset()
@@ -194,6 +216,11 @@ class BalloonHandIoNode(Node):
             self.get_logger().warning(f"reset_faults: {message}")
         return response
 
+    def _on_arm(self, request, response):
+        response.success, response.message = self.fixture.arm(request.data)
+        self.get_logger().info(f"fixture/arm: {response.message}")
+        return response
+
     # ------------------------------------------------------------------ state and diagnostics
     def _publish_state(self) -> None:
         if self.fixture.ready.is_set() and not self._announced_ready:
@@ -204,6 +231,7 @@ class BalloonHandIoNode(Node):
         msg = FixtureState()
         stamp = self.get_clock().now().to_msg()
         msg.header.stamp = stamp
+        msg.armed, msg.layout_applied = self.fixture.armed, self.fixture.layout_applied
         for r in self.fixture.read_state():
             hand = HandState(hand_id=r.hand_id, model=self._models.get(r.hand_id, ""), height=r.height_m,
                              target_height=r.target_height_m, in_position=r.in_position, valve=int(r.valve),
@@ -231,15 +259,12 @@ class BalloonHandIoNode(Node):
                                + ", ".join(f"hand {h.id} {h.model} z={h.position.z:.4f}" for h in msg.hands))
 
     def _on_command(self, msg: HandCommand) -> None:
+        """A topic has no answer: a refusal is a warning here and counted in /diagnostics."""
         try:
-            if msg.hand_id not in self.config.hand_ids:
-                raise BalloonHandIoError(f"unknown hand_id {msg.hand_id}")
-            if msg.move:
-                self.fixture.move_hand(msg.hand_id, msg.height)
-            if msg.valve != HandCommand.VALVE_KEEP:
-                self.fixture.set_valve(msg.hand_id, Valve(msg.valve))
-        except (BalloonHandIoError, ValueError) as exc:
-            self.get_logger().warning(f"hand command refused: {exc}")
+            self.fixture.hand_command(msg.hand_id, height_m=msg.height if msg.move else None,
+                                      valve=None if msg.valve == HandCommand.VALVE_KEEP else Valve(msg.valve))
+        except (BalloonHandIoError, ValueError, KeyError) as exc:
+            self.get_logger().warning(f"hand command refused: {str(exc).strip(chr(34))}")
 
     # ------------------------------------------------------------------ actions
     def _execute_apply(self, goal_handle):
@@ -288,7 +313,8 @@ class BalloonHandIoNode(Node):
                                             cancel=lambda: goal_handle.is_cancel_requested)
             else:
                 outcome = self.fixture.release(hands, timeout_s=goal.timeout_s or None, feedback=feedback,
-                                               cancel=lambda: goal_handle.is_cancel_requested)
+                                               cancel=lambda: goal_handle.is_cancel_requested,
+                                               release_holding=goal.release_holding)
         except (BalloonHandIoError, KeyError) as exc:
             return self._finish(goal_handle, result, False, str(exc).strip('"'))
         result.holding = [bool(outcome.holding[h]) for h in hands]

@@ -428,14 +428,27 @@ class HeightModule(Device):
                                      f"operation from {status.state}: {exc}") from None
         self._last_cw = CW_ENABLE
 
-    def enable(self, home: Optional[bool] = None) -> None:
+    def enable(self, home: Optional[bool] = None, allow_homing: bool = True) -> bool:
         """Bring the drive to OPERATION ENABLED in profile-position mode, homing first when the
-        drive reports that it is not homed (and ``home``/``modules.home_on_start`` allows)."""
+        drive reports that it is not homed (and ``home``/``modules.home_on_start`` allows).
+
+        Returns True when it homed (the module moved and its position counter is new).
+
+        Raises:
+            HomingError: homing is needed but ``allow_homing`` is False (the fixture holds the
+                object: homing would move the module under it); the drive is left switched on,
+                not enabled, so a later call tries again.
+        """
         self._require_no_fault("enabling")
         self._enable_operation()
         self._switch_mode(MODE_HOMING)
         homed = bool(self._status and self._status.statusword & SW_SETPOINT_ACK)
-        if not homed and (self.m.home_on_start if home is None else home):
+        homing = not homed and (self.m.home_on_start if home is None else home)
+        if homing and not allow_homing:
+            self._write_cw(0x0006)                          # shutdown: READY TO SWITCH ON
+            raise HomingError(f"hand {self.hand_id} (node {self.node_id}) is not homed and homing "
+                              f"would move it")
+        if homing:
             self.home()
         self._write_cw(CW_ENABLE)
         self._switch_mode(MODE_PP)
@@ -443,6 +456,7 @@ class HeightModule(Device):
         if status is not None:
             self.target_counts = status.position_counts
             self.target_m = status.position_m
+        return homing
 
     def home(self, timeout_s: Optional[float] = None) -> None:
         """Run the configured homing method (0x6098) and wait until homing is attained."""

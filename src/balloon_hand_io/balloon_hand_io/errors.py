@@ -11,7 +11,8 @@ from typing import Any
 __all__ = [
     "BalloonHandIoError", "ConfigError", "CanBusError", "DeviceNotFoundError", "SdoAbortError",
     "SdoTimeoutError", "DriveFaultError", "HomingError", "HeightLimitError", "MoveTimeoutError",
-    "FaultActiveError", "BusyError", "emcy_text",
+    "FaultActiveError", "BusyError", "InterlockError", "NotArmedError", "HoldingInterlockError",
+    "ArmNotIdleError", "LayoutNotAppliedError", "emcy_text",
 ]
 
 #: Emergency / drive error codes the height modules and the vacuum I/O use, with their meaning
@@ -122,3 +123,27 @@ class FaultActiveError(BalloonHandIoError):
 
 class BusyError(BalloonHandIoError):
     """Another command of the same kind is still running."""
+
+
+class InterlockError(BalloonHandIoError):
+    """A command was refused by one of the fixture's interlocks (see :mod:`balloon_hand_io.interlock`):
+    nothing was sent to the devices. The message says why and what would allow the command."""
+
+
+class NotArmedError(InterlockError):
+    """A motion- or vent-causing command while the fixture is not armed (``fixture/arm``)."""
+
+
+class HoldingInterlockError(InterlockError):
+    """A command that would vent a hand or move a module while the fixture holds the product,
+    without an explicit release (Grip ``release_holding``)."""
+
+
+class ArmNotIdleError(InterlockError):
+    """An explicit release while holding, but the arm is not known to be idle (its status is
+    missing, stale, or says an operation runs): the product would only be held by the arm."""
+
+
+class LayoutNotAppliedError(InterlockError):
+    """A grip while the applied layout is no longer valid (a height module rebooted or re-homed
+    since the layout was applied): the hands stand at heights nobody planned."""

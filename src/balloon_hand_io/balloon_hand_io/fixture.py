@@ -7,12 +7,22 @@ the :class:`~balloon_hand_io.canopen_devices.VacuumIO` node, the master heartbea
 faults go to the ``on_fault`` listeners before the safe state is applied (quick stop of every
 drive still reachable; vacuum kept on at every holding hand).
 
+Every command passes the :class:`~balloon_hand_io.interlock.Interlock` first (arming, holding,
+arm idle, layout validity); a refused one raises an
+:class:`~balloon_hand_io.errors.InterlockError` before anything is sent, and is counted in
+:meth:`Fixture.diagnostics`. The holding latch of a hand is set when vacuum was commanded and
+the holding threshold reached; only an explicit release clears it, so a valve that vents on its
+own (fails open) is a ``vacuum_lost`` fault, never a silent release.
+
 Example::
 
     fixture = Fixture(load_config(), BusConfig("virtual", "cell"))
     fixture.start()
+    fixture.arm(True)
     fixture.apply_heights({1: 0.06, 2: 0.055, 3: 0.07})
     fixture.grip()
+    fixture.set_arm_status(False)                       # the arm reports: no operation runs
+    fixture.release(release_holding=True)               # the product is supported otherwise
     fixture.read_state()
     fixture.stop()
 
@@ -24,6 +34,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Optional
 
@@ -33,7 +44,8 @@ import canopen
 from .canopen_devices import HeightModule, VacuumIO, Valve, open_network
 from .config import BusConfig, FixtureConfig
 from .errors import (BalloonHandIoError, BusyError, CanBusError, DeviceNotFoundError,
-                     FaultActiveError)
+                     FaultActiveError, HomingError, InterlockError)
+from .interlock import Interlock
 from .watchdog import Fault, Watchdog, WatchdogInputs
 
 __all__ = ["Fixture", "HandReading", "MoveOutcome", "GripOutcome", "DeviceDiagnostic"]
@@ -93,10 +105,16 @@ class Fixture:
         bus: the CAN bus to open.
         holding_threshold_pa: default grip threshold [Pa, positive magnitude]; None = YAML value.
         grip_timeout_s: default grip/release timeout [s]; None = YAML value.
+        require_arming: motion and venting need :meth:`arm` (False: always armed, for benches
+            and tests that are not about arming; the holding interlock applies regardless).
+        arm_status_timeout_s: an arm status (:meth:`set_arm_status`) older than this is stale.
+        arm_status_source: how refusals name the arm status (the node's topic).
     """
 
     def __init__(self, config: FixtureConfig, bus: BusConfig,
-                 holding_threshold_pa: Optional[float] = None, grip_timeout_s: Optional[float] = None):
+                 holding_threshold_pa: Optional[float] = None, grip_timeout_s: Optional[float] = None,
+                 require_arming: bool = True, arm_status_timeout_s: float = 0.5,
+                 arm_status_source: str = "iiwa/operation_active"):
         self.config = config
         self.bus = bus
         self.holding_threshold_pa = holding_threshold_pa or config.vacuum.holding_threshold_pa
@@ -106,6 +124,7 @@ class Fixture:
                                  heartbeat_grace_s=config.heartbeat.producer_period_s,
                                  stall_s=config.watchdog.stall_s,
                                  stall_settle_s=config.watchdog.stall_settle_s)
+        self.interlock = Interlock(require_arming, arm_status_timeout_s, arm_status_source)
         self.on_fault: list[Callable[[Fault], None]] = []
         self.on_cleared: list[Callable[[], None]] = []
         self.network: Optional[canopen.Network] = None
@@ -127,6 +146,8 @@ class Fixture:
         self._rebooted: set[int] = set()
         self._stopped_for_fault: set[int] = set()
         self._blow_timers: dict[int, threading.Timer] = {}
+        self._disarms = 0                           # counts arm(False): a running move halts on a change
+        self._started_once = False                  # homing after the first start = a re-home
 
     # ------------------------------------------------------------------ life cycle
     def start(self, timeout_s: Optional[float] = None) -> None:
@@ -150,6 +171,7 @@ class Fixture:
         self._stop.clear()
         self._monitor = threading.Thread(target=self._monitor_loop, name="fixture-monitor", daemon=True)
         self._monitor.start()
+        self._started_once = True
         self.ready.set()
         log.info("fixture ready: hands %s on %s:%s", self.config.hand_ids, self.bus.interface,
                  self.bus.channel)
@@ -201,8 +223,10 @@ class Fixture:
         with self._lock:
             for hand_id in cfg.hand_ids:                # adopt what the valves already do
                 self._commanded[hand_id] = status.valves[hand_id] if status else None
-                self._holding[hand_id] = bool(status and status.valves[hand_id] == Valve.VACUUM
-                                              and status.pressures_pa[hand_id] <= -self.holding_threshold_pa)
+                # a latch survives a bus reopen: only an explicit release clears it
+                self._holding[hand_id] = self._holding[hand_id] or bool(
+                    status and status.valves[hand_id] == Valve.VACUUM
+                    and status.pressures_pa[hand_id] <= -self.holding_threshold_pa)
         for module in self.modules.values():
             module.configure()
             state = module.status()
@@ -210,7 +234,8 @@ class Fixture:
                 log.warning("hand %d drive is in FAULT (0x%04X) at start-up; reset faults to enable it",
                             module.hand_id, module.error_code())
                 continue
-            module.enable()
+            if module.enable() and self._started_once:
+                self.interlock.invalidate_layout(module.hand_id, "re-homed")
 
     def _reopen_bus(self) -> None:
         """Close and reopen the bus and re-commission every device (keeps the latched faults)."""
@@ -270,6 +295,8 @@ class Fixture:
         if event == "bootup" and device.configured:
             with self._lock:
                 self._rebooted.add(device.node_id)
+            if isinstance(device, HeightModule):        # its position counter starts from scratch
+                self.interlock.invalidate_layout(device.hand_id, "rebooted")
         if event == "bus_error" and self.ready.is_set():
             self._bus_error = f"node {device.node_id}: {device.last_bus_error}"
         self._wake.set()
@@ -391,6 +418,51 @@ class Fixture:
             raise FaultActiveError(f"{what} refused while a fault is latched ({reasons}); "
                                    f"call reset_faults once the cause is gone")
 
+    def _holding_hands(self) -> list[int]:
+        with self._lock:
+            return [h for h in self.config.hand_ids if self._holding[h]]
+
+    @contextmanager
+    def _refusals(self):
+        """Counts a command refused inside (interlock or latched fault) before passing it on."""
+        try:
+            yield
+        except (InterlockError, FaultActiveError) as exc:
+            self.interlock.record_refusal(str(exc))
+            raise
+
+    # ------------------------------------------------------------------ arming
+    @property
+    def armed(self) -> bool:
+        return self.interlock.armed
+
+    @property
+    def layout_applied(self) -> bool:
+        return self.interlock.layout_applied
+
+    def arm(self, on: bool) -> tuple[bool, str]:
+        """Arm (motion and venting allowed) or disarm. Disarming halts every module still moving
+        (a running :meth:`apply_heights` ends "halted"): the operator's way to stop the fixture.
+
+        Returns:
+            (True, message saying the new state)
+        """
+        self.interlock.arm(on)
+        if on:
+            return True, "armed" if self.interlock.require_arming else "armed (require_arming is off)"
+        with self._lock:
+            self._disarms += 1
+        moving = [h for h, m in self.modules.items()
+                  if (st := m.status()) is not None and st.enabled and not m.in_position(st)]
+        self._halt(moving)
+        halted = f"; halted hands {moving}" if moving else ""
+        return True, ("disarmed" if self.interlock.require_arming
+                      else "disarmed (require_arming is off: still counts as armed)") + halted
+
+    def set_arm_status(self, operation_active: bool) -> None:
+        """The arm reported whether an operation runs (``iiwa/operation_active``), just now."""
+        self.interlock.set_arm_status(operation_active)
+
     def reset_faults(self) -> tuple[bool, str]:
         """Try to clear every latched fault: re-commission rebooted devices, fault-reset drives,
         then clear what has no cause any more; on success re-enable quick-stopped drives.
@@ -444,12 +516,20 @@ class Fixture:
         if remaining:
             reasons = "; ".join(f"{f.code} hand {f.hand_id}: {f.description}" for f in remaining)
             return False, f"faults remain: {reasons}" + (f" ({'; '.join(actions)})" if actions else "")
+        holding = self._holding_hands()
         for hand_id, module in self.modules.items():
             status = module.status()
             if status is not None and status.state != "OPERATION ENABLED":
                 try:
-                    module.enable()
-                    actions.append(f"hand {hand_id} drive re-enabled")
+                    # homing moves the module: never under a held product
+                    if module.enable(allow_homing=not holding):
+                        self.interlock.invalidate_layout(hand_id, "re-homed")
+                        actions.append(f"hand {hand_id} drive re-homed and re-enabled")
+                    else:
+                        actions.append(f"hand {hand_id} drive re-enabled")
+                except HomingError as exc:
+                    return False, (f"hand {hand_id} drive not re-enabled: {exc}; the fixture holds the object "
+                                   f"with hands {holding}: release, then reset faults again")
                 except BalloonHandIoError as exc:
                     return False, f"hand {hand_id} drive cannot be re-enabled: {exc}"
         self._stopped_for_fault.clear()
@@ -474,16 +554,43 @@ class Fixture:
 
     def move_hand(self, hand_id: int, height_m: float) -> None:
         """Start one module's move (no wait). Interlocked like :meth:`apply_heights`."""
-        self._interlock(f"moving hand {hand_id}")
-        self._refuse_if_holding([hand_id])
-        self.modules[hand_id].move_to(height_m)
+        self.hand_command(hand_id, height_m=height_m)
 
-    def _refuse_if_holding(self, hand_ids: Iterable[int]) -> None:
-        with self._lock:
-            holding = [h for h in self.config.hand_ids if self._holding[h]]
-        if holding:
-            raise FaultActiveError(f"moving refused: the fixture holds the object with hands "
-                                   f"{holding}; release first")
+    def _check_move(self, what: str, heights: dict[int, float]) -> None:
+        self._interlock(what)
+        self.interlock.check_motion(what, self._holding_hands())
+        for hand_id, height in heights.items():
+            self.modules[hand_id].check_limits(height)
+
+    def _check_valve(self, hand_id: int, valve: Valve) -> None:
+        what = f"valve {valve.name} at hand {hand_id}"
+        if not self.ready.is_set() or self.io is None:
+            raise FaultActiveError(f"{what} refused: the fixture is not connected")
+        if valve == Valve.VACUUM:
+            self.interlock.check_grip(what, [hand_id], self._holding_hands())
+        else:
+            self.interlock.check_vent_command(what, self._holding_hands())
+
+    def hand_command(self, hand_id: int, height_m: Optional[float] = None,
+                     valve: Optional[Valve] = None) -> None:
+        """One direct command (fixture_msgs/HandCommand): start a move to ``height_m`` (no wait)
+        and/or switch the valve. Both parts are checked before either is carried out, so a
+        refused command changes nothing.
+
+        Raises (before anything is sent):
+            KeyError (unknown hand), FaultActiveError, InterlockError, HeightLimitError.
+        """
+        if hand_id not in self.config.hand_ids:
+            raise KeyError(f"unknown hand id {hand_id}")
+        with self._refusals():
+            if height_m is not None:
+                self._check_move(f"moving hand {hand_id}", {hand_id: height_m})
+            if valve is not None:
+                self._check_valve(hand_id, Valve(valve))
+        if height_m is not None:
+            self.modules[hand_id].move_to(height_m)
+        if valve is not None:
+            self._switch_valve(hand_id, Valve(valve))
 
     def apply_heights(self, heights: dict[int, float], timeout_s: Optional[float] = None,
                       feedback: Feedback = None, cancel: Cancel = None) -> MoveOutcome:
@@ -492,8 +599,13 @@ class Fixture:
         Confirmed means: OPERATION ENABLED, statusword target reached, set-point handshake done,
         and position actual within the position window of the set-point.
 
+        Disarming (:meth:`arm` False) while the modules move halts them ("halted: disarmed").
+        A success confirms the layout at these hands (a grip refused after a module reboot is
+        allowed again once every rebooted module's height was applied).
+
         Raises (before anything moves):
-            HeightLimitError, FaultActiveError (latched fault, or the fixture is holding), BusyError.
+            HeightLimitError, FaultActiveError (latched fault), InterlockError (not armed, or
+            the fixture is holding), BusyError.
         """
         timeout_s = timeout_s or self.config.modules.move_timeout_s
         unknown = set(heights) - set(self.config.hand_ids)
@@ -502,10 +614,10 @@ class Fixture:
         if not self._motion_lock.acquire(blocking=False):
             raise BusyError("another apply_heights is running")
         try:
-            self._interlock("apply heights")
-            self._refuse_if_holding(heights)
-            for hand_id, height in heights.items():
-                self.modules[hand_id].check_limits(height)
+            with self._refusals():
+                self._check_move("apply heights", heights)
+            with self._lock:
+                disarms = self._disarms
             start = time.monotonic()
             try:
                 for hand_id, height in sorted(heights.items()):
@@ -518,7 +630,13 @@ class Fixture:
                 statuses = {h: self.modules[h].status() for h in heights}
                 if all(self.modules[h].in_position(s) for h, s in statuses.items()):
                     confirmed = {h: s.position_m for h, s in statuses.items()}
+                    self.interlock.layout_confirmed(confirmed)
                     return MoveOutcome(True, confirmed, f"confirmed in {time.monotonic() - start:.3f} s")
+                with self._lock:
+                    disarmed = self._disarms != disarms
+                if disarmed:
+                    self._halt(heights)
+                    return MoveOutcome(False, self.heights(), "halted: the fixture was disarmed")
                 if self.watchdog.active:
                     fault = self.watchdog.active[0]
                     return MoveOutcome(False, self.heights(), f"aborted by fault {fault.code} "
@@ -557,15 +675,15 @@ class Fixture:
         return {h: (status.pressures_pa[h] if status else float("nan")) for h in hands}
 
     def set_valve(self, hand_id: int, valve: Valve) -> None:
-        """Direct valve command. Vacuum is always allowed; release/blow-off is a commanded release
-        (the hand stops counting as holding). Blow-off is a pulse of ``vacuum.blow_off_s`` then vent."""
-        valve = Valve(valve)
-        if not self.ready.is_set() or self.io is None:
-            raise FaultActiveError("valve command refused: the fixture is not connected")
+        """Direct valve command. Vacuum needs no arming (refused only at a hand not yet holding
+        while the layout is not applied); release/blow-off needs arming and is refused while any
+        hand holds (that takes :meth:`release` with ``release_holding``). Blow-off is a pulse of
+        ``vacuum.blow_off_s`` then vent."""
+        self.hand_command(hand_id, valve=Valve(valve))
+
+    def _switch_valve(self, hand_id: int, valve: Valve) -> None:
         self._cancel_blow(hand_id)
         with self._lock:
-            if valve != Valve.VACUUM:
-                self._holding[hand_id] = False
             self._commanded[hand_id] = valve
         self.io.set_valves({hand_id: valve})
         if valve == Valve.BLOW_OFF:
@@ -598,6 +716,8 @@ class Fixture:
         """Vacuum on at the hands and wait until each holds (gauge <= -threshold_pa).
 
         On timeout or cancel the vacuum stays on (safe); the outcome says which hands hold.
+        Needs no arming. Refused (LayoutNotAppliedError) at hands not yet holding while a module
+        rebooted or re-homed since the layout was applied.
         """
         hands = self._hands(hand_ids)
         threshold = threshold_pa or self.holding_threshold_pa
@@ -605,8 +725,10 @@ class Fixture:
         if not self._grip_lock.acquire(blocking=False):
             raise BusyError("another grip/release is running")
         try:
-            if not self.ready.is_set() or self.io is None:
-                raise FaultActiveError("grip refused: the fixture is not connected")
+            with self._refusals():
+                if not self.ready.is_set() or self.io is None:
+                    raise FaultActiveError("grip refused: the fixture is not connected")
+                self.interlock.check_grip("grip", hands, self._holding_hands())
             start = time.monotonic()
             for h in hands:
                 self._cancel_blow(h)
@@ -640,21 +762,33 @@ class Fixture:
             self._grip_lock.release()
 
     def release(self, hand_ids: Optional[Iterable[int]] = None, timeout_s: Optional[float] = None,
-                feedback: Feedback = None, cancel: Cancel = None) -> GripOutcome:
+                feedback: Feedback = None, cancel: Cancel = None,
+                release_holding: bool = False) -> GripOutcome:
         """Commanded release: blow-off pulse (``vacuum.blow_off_s``, 0 = none), then vent; waits
-        until every hand's gauge is above ``-vacuum.release_threshold_pa``."""
+        until every hand's gauge is above ``-vacuum.release_threshold_pa``.
+
+        Needs arming. While any hand holds the product it is refused unless ``release_holding``
+        (the caller says the product is supported otherwise) and the arm is known to be idle
+        (:meth:`set_arm_status` false, fresh); this is the only way a holding latch is cleared.
+
+        Raises (before any valve switches):
+            FaultActiveError (not connected), InterlockError, BusyError.
+        """
         hands = self._hands(hand_ids)
         timeout_s = timeout_s or self.grip_timeout_s
         v = self.config.vacuum
         if not self._grip_lock.acquire(blocking=False):
             raise BusyError("another grip/release is running")
         try:
-            if not self.ready.is_set() or self.io is None:
-                raise FaultActiveError("release refused: the fixture is not connected")
+            with self._refusals():
+                if not self.ready.is_set() or self.io is None:
+                    raise FaultActiveError("release refused: the fixture is not connected")
+                self.interlock.check_release("release", self._holding_hands(), release_holding)
             start = time.monotonic()
             with self._lock:
+                latched = {h: self._holding[h] for h in hands}
                 for h in hands:
-                    self._holding[h] = False
+                    self._holding[h] = False        # before venting: the pressure rise is commanded
                     self._commanded[h] = Valve.BLOW_OFF if v.blow_off_s > 0 else Valve.RELEASE
             try:
                 for h in hands:
@@ -672,8 +806,11 @@ class Fixture:
                 self.io.set_valves({h: Valve.RELEASE for h in hands})
             except BalloonHandIoError as exc:
                 p = self._pressures(hands)
-                return GripOutcome(False, {h: p[h] <= -self.holding_threshold_pa for h in hands}, p,
-                                   f"release not switched: {exc}")
+                holding = {h: p[h] <= -self.holding_threshold_pa for h in hands}
+                with self._lock:                    # not released: still watched for vacuum loss
+                    for h in hands:
+                        self._holding[h] = latched[h] and holding[h]
+                return GripOutcome(False, holding, p, f"release not switched: {exc}")
             deadline = start + timeout_s
             while True:
                 p = self._pressures(hands)
@@ -748,6 +885,15 @@ class Fixture:
                         values[f"hand{hand_id}_pressure_pa"] = f"{p:.0f}"
                         values[f"hand{hand_id}_valve"] = status.valves[hand_id].name.lower()
             out.append(DeviceDiagnostic(device.name, f"canopen node {device.node_id}", level, message, values))
+        lock = self.interlock.snapshot()
+        level = "ok" if lock.layout_applied or not lock.layout_reason.startswith("layout") else "warn"
+        out.append(DeviceDiagnostic(
+            "interlock", "fixture", level,
+            ("armed" if lock.armed else "disarmed") + (f"; {lock.layout_reason}" if lock.layout_reason else ""),
+            {"require_arming": str(lock.require_arming).lower(), "armed": str(lock.armed).lower(),
+             "arm_status": lock.arm_status, "holding_hands": str(self._holding_hands()),
+             "layout_applied": str(lock.layout_applied).lower(),
+             "refused_commands": str(lock.refused_commands), "last_refusal": lock.last_refusal}))
         faults = self.watchdog.active
         out.append(DeviceDiagnostic(
             "watchdog", "fixture", "error" if faults else ("ok" if self.ready.is_set() else "warn"),

@@ -47,11 +47,14 @@ def fast_config_file(tmp_path):
 
 
 class Rig:
-    def __init__(self, config: FixtureConfig):
+    """Simulated devices and a master on a private channel. The master does not require arming
+    (``require_arming=False``): arming has its own tests; the holding interlock applies as ever."""
+
+    def __init__(self, config: FixtureConfig, require_arming: bool = False):
         self.config = config
         self.bus = BusConfig("virtual", "balloon-test-" + secrets.token_hex(4))
         self.sim = VirtualFixture(config).start(self.bus)
-        self.fixture = Fixture(config, self.bus)
+        self.fixture = Fixture(config, self.bus, require_arming=require_arming)
         self.faults = []
         self.fixture.on_fault.append(self.faults.append)
 
@@ -64,6 +67,17 @@ class Rig:
 def rig(fast_config):
     """Simulated devices + started master, on a private virtual channel."""
     r = Rig(fast_config)
+    try:
+        r.fixture.start()
+        yield r
+    finally:
+        r.close()
+
+
+@pytest.fixture
+def armed_rig(fast_config):
+    """Like ``rig``, but the master requires arming (as the node does by default)."""
+    r = Rig(fast_config, require_arming=True)
     try:
         r.fixture.start()
         yield r

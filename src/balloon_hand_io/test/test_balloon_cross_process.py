@@ -32,7 +32,9 @@ pytestmark = pytest.mark.skipif(not _ros_ok(), reason="rclpy / fixture_msgs not 
 
 
 class RosClient:
-    """Test-side ROS peer: latched fault and state subscriptions, goals, the reset service."""
+    """Test-side ROS peer: latched fault and state subscriptions, goals, the reset and arm
+    services, and the arm's status (``iiwa/operation_active`` at 20 Hz, as the iiwa bridge
+    publishes it: ``arm_active`` is what it says, ``arm_status_on=False`` silences it)."""
 
     def __init__(self):
         import rclpy
@@ -40,7 +42,8 @@ class RosClient:
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from std_srvs.srv import Trigger
+        from std_msgs.msg import Bool
+        from std_srvs.srv import SetBool, Trigger
 
         from fixture_msgs.action import ApplyLayout, Grip
         from diagnostic_msgs.msg import DiagnosticArray
@@ -63,6 +66,13 @@ class RosClient:
         self.apply = ActionClient(self.node, ApplyLayout, "fixture/apply_layout")
         self.grip = ActionClient(self.node, Grip, "fixture/grip")
         self.reset = self.node.create_client(Trigger, "fixture/reset_faults")
+        self.arm_client = self.node.create_client(SetBool, "fixture/arm")
+        self.arm_active, self.arm_status_on = False, True
+        arm_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+        self.arm_status_pub = self.node.create_publisher(Bool, "iiwa/operation_active", arm_qos)
+        self.node.create_timer(0.05, lambda: self.arm_status_on and self.arm_status_pub.publish(
+            Bool(data=self.arm_active)))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -116,6 +126,13 @@ class RosClient:
         assert self.reset.wait_for_service(timeout_sec=10.0)
         return self._done(self.reset.call_async(Trigger.Request()), 10.0)
 
+    def arm(self, on=True):
+        from std_srvs.srv import SetBool
+        assert self.arm_client.wait_for_service(timeout_sec=10.0)
+        response = self._done(self.arm_client.call_async(SetBool.Request(data=on)), 10.0)
+        assert response.success, response.message
+        return response
+
     def close(self):
         self.executor.shutdown()
         self.node.destroy_node()
@@ -165,23 +182,30 @@ def cell(tmp_path_factory, config_dict):
 
 
 def _clean(cell):
-    """Remove every injected cause and clear latched faults, so each test starts healthy."""
+    """Remove every injected cause, clear latched faults, arm, the arm idle, and release the
+    object explicitly, so each test starts healthy with nothing held."""
+    from fixture_msgs.action import Grip
     sim, client = cell.sim, cell.client
     sim.bus_restore()
     for h in (1, 2, 3):
         sim.vacuum_leak(h, 0)
+        sim.valve_fails_open(h, False)
         sim.clear_drive_fault(h)
         sim.set_sealed(h, None)
     for node in sim.node_ids.values():
         sim.resume_heartbeat(node)
+    client.arm_active, client.arm_status_on = False, True
     time.sleep(0.15)
     response = client.reset_faults()
     assert response.success, response.message
+    client.arm(True)
+    result, _ = client.goal(client.grip, Grip.Goal(grip=False, release_holding=True))
+    assert result.success, result.message
 
 
 def _apply_and_grip(cell, zs=(0.0, 0.01, -0.005)):
     from fixture_msgs.action import ApplyLayout, Grip
-    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False))
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False, release_holding=True))
     assert result.success, result.message
     result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=_layout(zs)))
     assert result.success, result.message
@@ -231,7 +255,7 @@ def test_grip_holds_with_pressure_feedback_and_release(cell):
     assert feedback[0].pressure[0] > feedback[-1].pressure[0]
     state = cell.client.wait(cell.client.states, lambda m: all(h.holding for h in m.hands))
     assert all(h.valve == 1 and h.pressure <= -40e3 for h in state.hands)
-    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False, hand_ids=[2]))
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False, hand_ids=[2], release_holding=True))
     assert result.success and list(result.holding) == [False]
     snap = cell.sim.snapshot().hands
     assert (snap[1].valve.name, snap[2].valve.name, snap[3].valve.name) == ("VACUUM", "RELEASE", "VACUUM")
@@ -371,6 +395,7 @@ def test_direct_hand_commands_and_diagnostics(cell):
     state = cell.client.wait(cell.client.states, lambda m: m.hands[1].in_position
                              and abs(m.hands[1].height - 0.042) < 2e-4, 5.0, since=mark)
     assert cell.sim.hand(2).height_m == pytest.approx(0.042, abs=2e-4) and state.hands[1].target_height == 0.042
+    cell.sim.set_sealed(2, False)                 # nothing on hand 2: vacuum on does not make it hold
     cell.client.command_pub.publish(HandCommand(hand_id=2, valve=HandCommand.VALVE_VACUUM))
     cell.client.wait(cell.client.states, lambda m: m.hands[1].valve == HandCommand.VALVE_VACUUM, 3.0)
     assert cell.sim.hand(2).valve.name == "VACUUM"
@@ -382,6 +407,136 @@ def test_direct_hand_commands_and_diagnostics(cell):
     names = {st.name for st in diag.status}
     assert {"balloon_hand_io: hand1 height module", "balloon_hand_io: watchdog"} <= names
     _clean(cell)
+
+
+# ---------------------------------------------------------------------- holding is an interlock
+def _interlock_diag(cell, pred=lambda st: True, timeout_s=4.0):
+    """The latest /diagnostics ``interlock`` status satisfying ``pred``, as a dict of its values."""
+    def values(st):
+        return {kv.key: kv.value for kv in st.values}
+
+    msg = cell.client.wait(cell.client.diagnostics, lambda m: any(
+        st.name == "balloon_hand_io: interlock" and pred(values(st)) for st in m.status), timeout_s)
+    return next(values(st) for st in msg.status if st.name == "balloon_hand_io: interlock")
+
+
+def test_a_stray_release_command_while_holding_is_refused(cell):
+    """A HandCommand RELEASE to every hand during a load (the fault campaign's stray_vent): the
+    node refuses it, the hands keep holding, no fault, and /diagnostics counts the refusals."""
+    from fixture_msgs.msg import FixtureFault, HandCommand
+    _clean(cell)
+    _apply_and_grip(cell)
+    before = int(_interlock_diag(cell)["refused_commands"])
+    fmark, smark = cell.client.mark(cell.client.faults), cell.client.mark(cell.client.states)
+    for hand in (1, 2, 3):
+        cell.client.command_pub.publish(HandCommand(hand_id=hand, valve=HandCommand.VALVE_RELEASE))
+    cell.client.command_pub.publish(HandCommand(hand_id=1, valve=HandCommand.VALVE_BLOW_OFF))
+    cell.node.wait_for_line(r"hand command refused: valve RELEASE at hand 3 refused: the fixture holds", timeout_s=5)
+    time.sleep(0.4)                                            # past the vacuum-loss debounce
+    snap = cell.sim.snapshot().hands
+    assert all(h.valve.name == "VACUUM" and h.pressure_pa < -40e3 for h in snap.values())
+    state = cell.client.wait(cell.client.states, lambda m: True, 2.0, since=smark)
+    assert all(h.holding and not h.fault for h in state.hands) and state.armed
+    with pytest.raises(TimeoutError):
+        cell.client.wait(cell.client.faults, lambda m: m.code != FixtureFault.CODE_NONE, 0.5, since=fmark)
+    diag = _interlock_diag(cell, lambda v: int(v["refused_commands"]) >= before + 4)
+    assert "holds the object" in diag["last_refusal"] and "release_holding" in diag["last_refusal"]
+
+
+def test_release_while_holding_needs_release_holding_and_an_idle_arm(cell):
+    from fixture_msgs.action import Grip
+    _clean(cell)
+    _apply_and_grip(cell)
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False))
+    assert not result.success and "release_holding" in result.message
+    cell.client.arm_active = True                               # an operation runs on the arm
+    time.sleep(0.2)
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False, release_holding=True))
+    assert not result.success and "arm busy" in result.message
+    cell.client.arm_active, cell.client.arm_status_on = False, False   # the bridge falls silent
+    time.sleep(0.7)                                             # > arm_status_timeout_s
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False, release_holding=True))
+    assert not result.success and "arm status unknown/stale" in result.message
+    snap = cell.sim.snapshot().hands
+    assert all(h.valve.name == "VACUUM" and h.pressure_pa < -40e3 for h in snap.values())
+    cell.client.arm_status_on = True                            # idle, and fresh again
+    time.sleep(0.2)
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False, release_holding=True))
+    assert result.success, result.message
+    assert list(result.holding) == [False, False, False]
+    assert all(h.valve.name == "RELEASE" for h in cell.sim.snapshot().hands.values())
+    assert not any(f.active for f in cell.client.faults[-1:])
+
+
+def test_apply_layout_unarmed_is_refused(cell):
+    from fixture_msgs.action import ApplyLayout, Grip
+    from fixture_msgs.msg import HandCommand
+    _clean(cell)
+    cell.client.arm(False)
+    state = cell.client.wait(cell.client.states, lambda m: not m.armed, 2.0)
+    assert not state.armed
+    targets = {h: cell.sim.hand(h).target_height_m for h in (1, 2, 3)}
+    result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=_layout((0.03, 0.03, 0.03))))
+    assert not result.success and "not armed" in result.message and "fixture/arm" in result.message
+    cell.client.command_pub.publish(HandCommand(hand_id=1, move=True, height=0.07, valve=HandCommand.VALVE_KEEP))
+    cell.node.wait_for_line(r"hand command refused: moving hand 1 refused: the fixture is not armed", timeout_s=5)
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=False))
+    assert not result.success and "not armed" in result.message
+    time.sleep(0.2)
+    assert {h: cell.sim.hand(h).target_height_m for h in (1, 2, 3)} == targets
+    assert not any(cell.sim.hand(h).moving for h in (1, 2, 3))
+    cell.client.arm(True)
+    assert cell.client.wait(cell.client.states, lambda m: m.armed, 2.0).armed
+    result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=_layout((0.03, 0.03, 0.03))))
+    assert result.success, result.message
+
+
+def test_a_valve_that_fails_open_while_holding_raises_vacuum_lost(cell):
+    from fixture_msgs.msg import FixtureFault
+    _clean(cell)
+    _apply_and_grip(cell)
+    mark = cell.client.mark(cell.client.faults)
+    t0 = time.monotonic()
+    cell.sim.valve_fails_open(1)
+    fault = cell.client.wait(cell.client.faults, lambda m: m.active, 3.0, since=mark)
+    took = time.monotonic() - t0
+    assert (fault.code, fault.hand_id) == (FixtureFault.CODE_VACUUM_LOST, 1)
+    # venting past the loss threshold (~0.1 s) + the debounce (0.1 s) + a monitor pass and the topic
+    assert took < cell.config.vacuum.loss_debounce_s + 0.8
+    assert cell.sim.hand(1).valve.name == "VACUUM"              # commanded vacuum, yet it vents
+    state = cell.client.wait(cell.client.states, lambda m: m.hands[0].fault, 2.0)
+    assert "vacuum" in state.hands[0].fault_reason
+    assert not cell.client.reset_faults().success               # latched while the cause is there
+    cell.sim.valve_fails_open(1, False)
+    time.sleep(0.4)
+    assert cell.client.reset_faults().success
+
+
+def test_a_module_reboot_refuses_grip_until_the_layout_is_applied_again(cell):
+    from fixture_msgs.action import ApplyLayout, Grip
+    from fixture_msgs.msg import FixtureFault
+    _clean(cell)
+    layout = _layout((0.0, 0.01, -0.005))
+    result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=layout))
+    assert result.success, result.message
+    assert cell.client.wait(cell.client.states, lambda m: m.layout_applied, 2.0).layout_applied
+    mark = cell.client.mark(cell.client.faults)
+    cell.sim.power_cycle(2)                                     # hand 2's module loses power and boots
+    fault = cell.client.wait(cell.client.faults, lambda m: m.active, 3.0, since=mark)
+    assert (fault.code, fault.hand_id) == (FixtureFault.CODE_HEARTBEAT_LOST, 2) and "rebooted" in fault.description
+    assert not cell.client.wait(cell.client.states, lambda m: not m.layout_applied, 2.0).layout_applied
+    response = cell.client.reset_faults()                       # re-commissions and re-homes hand 2
+    assert response.success, response.message
+    assert cell.sim.hand(2).homed and cell.sim.hand(2).drive_state == "OPERATION ENABLED"
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=True))
+    assert not result.success
+    assert "layout not applied since hand 2 rebooted; apply the layout again" in result.message
+    assert all(h.valve.name == "RELEASE" for h in cell.sim.snapshot().hands.values())
+    result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=layout))
+    assert result.success, result.message
+    assert cell.client.wait(cell.client.states, lambda m: m.layout_applied, 2.0).layout_applied
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=True))
+    assert result.success, result.message
 
 
 BAD_FILES = {
@@ -416,12 +571,12 @@ def test_simulator_process_with_fault_injection_over_the_bus(procs, fast_config_
     from balloon_hand_io.config import BusConfig, load_config
     from balloon_hand_io.fixture import Fixture
     from balloon_hand_io.sim.control_client import SimControlClient
-    from balloon_hand_io.watchdog import BUS_ERROR, DRIVE_FAULT, HEARTBEAT_LOST
+    from balloon_hand_io.watchdog import BUS_ERROR, DRIVE_FAULT, HEARTBEAT_LOST, VACUUM_LOST
 
     channel = f"{GROUP}:43272"
     sim = procs.start([BIN / "balloon-hand-sim", "--config", fast_config_file, "--channel", channel], name="sim")
     sim.wait_for_line(r"balloon-hand-sim ready", timeout_s=20)
-    fixture = Fixture(load_config(fast_config_file), BusConfig("udp_multicast", channel))
+    fixture = Fixture(load_config(fast_config_file), BusConfig("udp_multicast", channel), require_arming=False)
 
     def inject(*args):
         proc = procs.start([BIN / "balloon-hand-sim", "inject", "--channel", channel, *args], name="inject")
@@ -449,6 +604,12 @@ def test_simulator_process_with_fault_injection_over_the_bus(procs, fast_config_
             control.resume_heartbeat(21)
         time.sleep(0.15)
         assert fixture.reset_faults()[0]
+        inject("valve-open", "3", "on")                        # hand 3's valve vents on its own
+        fault = wait_fault(VACUUM_LOST)
+        assert fault.hand_id == 3 and fixture.holding_latches()[3]
+        inject("valve-open", "3", "off")
+        time.sleep(0.4)
+        assert fixture.reset_faults()[0]
         inject("bus-gone", "--for-s", "0.8")
         assert wait_fault(BUS_ERROR).hand_id == 0
         assert all(r.fault for r in fixture.read_state())      # state stays readable, flagged
@@ -473,7 +634,7 @@ def test_a_simulator_process_paused_past_the_master_timeout(procs, fast_config_f
     channel = f"{GROUP}:43273"
     sim = procs.start([BIN / "balloon-hand-sim", "--config", fast_config_file, "--channel", channel], name="sim")
     sim.wait_for_line(r"balloon-hand-sim ready", timeout_s=20)
-    fixture = Fixture(load_config(fast_config_file), BusConfig("udp_multicast", channel))
+    fixture = Fixture(load_config(fast_config_file), BusConfig("udp_multicast", channel), require_arming=False)
     try:
         fixture.start()
         assert fixture.apply_heights({1: 0.03, 2: 0.02, 3: 0.01}).success

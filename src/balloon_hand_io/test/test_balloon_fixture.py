@@ -7,7 +7,7 @@ import pytest
 
 from balloon_hand_io.canopen_devices import Valve
 from balloon_hand_io.config import BusConfig
-from balloon_hand_io.errors import DeviceNotFoundError, FaultActiveError
+from balloon_hand_io.errors import DeviceNotFoundError, FaultActiveError, HoldingInterlockError
 from balloon_hand_io.fixture import Fixture
 from balloon_hand_io.watchdog import BUS_ERROR, DRIVE_FAULT, VACUUM_LOST
 
@@ -42,7 +42,8 @@ def test_apply_grip_release_cycle_with_feedback(rig):
     assert pressures_seen[0][1] > pressures_seen[-1][1] and grip.pressures_pa[1] <= -40e3
     state = {r.hand_id: r for r in rig.fixture.read_state()}
     assert all(r.holding and r.valve == Valve.VACUUM and r.in_position and not r.fault for r in state.values())
-    released = rig.fixture.release([1, 3])
+    rig.fixture.set_arm_status(False)                   # the arm is idle: an explicit release may vent
+    released = rig.fixture.release([1, 3], release_holding=True)
     assert released.success and released.holding == {1: False, 3: False}
     snap = rig.sim.snapshot().hands
     assert (snap[1].valve, snap[2].valve, snap[3].valve) == (Valve.RELEASE, Valve.VACUUM, Valve.RELEASE)
@@ -50,7 +51,7 @@ def test_apply_grip_release_cycle_with_feedback(rig):
 
 def test_moving_is_refused_while_holding(rig):
     _hold(rig)
-    with pytest.raises(FaultActiveError, match="release first"):
+    with pytest.raises(HoldingInterlockError, match="release first"):
         rig.fixture.apply_heights({1: 0.05})
     assert rig.sim.hand(1).target_height_m == pytest.approx(0.02)
 
@@ -59,7 +60,8 @@ def test_released_hand_with_vacuum_loss_can_be_reset(rig):
     _hold(rig)
     rig.sim.set_sealed(3, False)                                           # object pulled off hand 3
     assert _wait(lambda: rig.faults)
-    assert rig.fixture.release([3]).success
+    rig.fixture.set_arm_status(False)
+    assert rig.fixture.release([3], release_holding=True).success
     assert rig.fixture.reset_faults()[0]
 
 
@@ -87,7 +89,7 @@ def test_restarted_master_adopts_a_held_object_without_moving(rig):
     rig.fixture.stop()                                  # master gone: drives quick-stop themselves
     assert _wait(lambda: all(s == "QUICK STOP ACTIVE" for s in _states(rig).values()), 2.0)
     heights = {h: s.height_m for h, s in rig.sim.snapshot().hands.items()}
-    rig.fixture = Fixture(rig.config, rig.bus)
+    rig.fixture = Fixture(rig.config, rig.bus, require_arming=False)
     rig.fixture.start()
     assert rig.fixture.holding_latches() == {1: True, 2: True, 3: True}
     assert all(s == "OPERATION ENABLED" for s in _states(rig).values())
@@ -134,7 +136,7 @@ def test_background_start_latches_bus_error_then_connects_when_devices_appear(co
     from balloon_hand_io.sim.virtual_fixture import VirtualFixture
     config = FixtureConfig.model_validate(config_dict(bus={"startup_timeout_s": 0.5}))
     bus = BusConfig("virtual", "balloon-late-" + secrets.token_hex(3))
-    fixture = Fixture(config, bus)
+    fixture = Fixture(config, bus, require_arming=False)
     faults = []
     fixture.on_fault.append(faults.append)
     fixture.start_background(retry_s=0.2)

@@ -77,7 +77,7 @@ def test_auto_seal_can_be_switched_off(config_dict):
     config = FixtureConfig.model_validate(config_dict(simulation={"auto_seal": False}))
     from balloon_hand_io.fixture import Fixture
     bus = BusConfig("virtual", "balloon-noseal-" + secrets.token_hex(3))
-    with VirtualFixture(config).start(bus) as sim, Fixture(config, bus) as fixture:
+    with VirtualFixture(config).start(bus) as sim, Fixture(config, bus, require_arming=False) as fixture:
         fixture.start()
         assert fixture.apply_heights({1: 0.01}).success
         assert not sim.hand(1).sealed

@@ -14,6 +14,8 @@ object     meaning                                          sub-index
 0x2010     heartbeat producer enabled (0/1)                 node id
 0x2020     vacuum leak rate [Pa/s]                          hand id
 0x2021     seal mode (0 auto, 1 sealed, 2 open)             hand id
+0x2022     valve fails open: vents regardless (0/1)         hand id
+0x2023     power cycle the height module (write 1)          hand id
 0x2030     bus gone for N ms (0 restores, 0xFFFFFFFF: on)   -
 =========  ===============================================  ==========================
 """
@@ -110,6 +112,15 @@ class SimControlClient:
 
     def set_sealed(self, hand_id: int, sealed: Optional[bool]) -> None:
         self._write(0x2021, hand_id, SEAL_AUTO if sealed is None else SEAL_SEALED if sealed else SEAL_OPEN)
+
+    def valve_fails_open(self, hand_id: int, failed: bool = True) -> None:
+        self._write(0x2022, hand_id, int(failed))
+
+    def valve_failed_open(self, hand_id: int) -> bool:
+        return bool(self._read(0x2022, hand_id))
+
+    def power_cycle(self, hand_id: int) -> None:
+        self._write(0x2023, hand_id, 1)
 
     def bus_gone(self, duration_s: Optional[float] = None) -> None:
         """The fixture's devices leave the bus (the control node stays) for ``duration_s`` or until

@@ -4,7 +4,8 @@ into a running one over the bus.
     balloon-hand-sim [run] [--config FILE] [--interface udp_multicast] [--channel 239.74.163.2[:PORT]]
     balloon-hand-sim inject drive-fault HAND [--code 0x2310] [--persistent]
     balloon-hand-sim inject clear-drive-fault HAND | block HAND on|off | heartbeat NODE on|off
-    balloon-hand-sim inject leak HAND RATE_PA_S | seal HAND on|off|auto | bus-gone [--for-s S] | bus-restore
+    balloon-hand-sim inject leak HAND RATE_PA_S | seal HAND on|off|auto | valve-open HAND on|off
+    balloon-hand-sim inject power-cycle HAND | bus-gone [--for-s S] | bus-restore
 
 udp_multicast must stay on this machine: the command refuses to run while network interfaces
 other than loopback are visible (run it under tools/isolated), unless --allow-lan is given.
@@ -49,6 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     p = what.add_parser("heartbeat"); p.add_argument("node", type=int); p.add_argument("state", choices=["on", "off"])
     p = what.add_parser("leak"); p.add_argument("hand", type=int); p.add_argument("rate_pa_s", type=float)
     p = what.add_parser("seal"); p.add_argument("hand", type=int); p.add_argument("state", choices=["on", "off", "auto"])
+    p = what.add_parser("valve-open", help="the hand's valve fails open (vents whatever is commanded)")
+    p.add_argument("hand", type=int); p.add_argument("state", choices=["on", "off"])
+    p = what.add_parser("power-cycle", help="the hand's height module reboots"); p.add_argument("hand", type=int)
     p = what.add_parser("bus-gone"); p.add_argument("--for-s", type=float, default=None)
     what.add_parser("bus-restore")
     return parser
@@ -78,6 +82,10 @@ def _inject(args) -> None:
             client.vacuum_leak(args.hand, args.rate_pa_s)
         elif args.what == "seal":
             client.set_sealed(args.hand, None if args.state == "auto" else args.state == "on")
+        elif args.what == "valve-open":
+            client.valve_fails_open(args.hand, args.state == "on")
+        elif args.what == "power-cycle":
+            client.power_cycle(args.hand)
         elif args.what == "bus-gone":
             client.bus_gone(args.for_s)
         elif args.what == "bus-restore":

@@ -23,7 +23,7 @@ window (0x6067) of that set-point. With ``auto_seal: false`` and no override a h
 
 Fault injection (thread-safe): :meth:`inject_drive_fault`, :meth:`clear_drive_fault`,
 :meth:`block_motion` (following error), :meth:`stop_heartbeat` / :meth:`resume_heartbeat`,
-:meth:`vacuum_leak`, :meth:`bus_gone` / :meth:`bus_restore`. The same injections are reachable
+:meth:`vacuum_leak`, :meth:`valve_fails_open`, :meth:`power_cycle`, :meth:`bus_gone` / :meth:`bus_restore`. The same injections are reachable
 over the bus from another process through the simulator's own *control node* (an extra
 ``LocalNode``, id ``simulation.control_node_id``, objects 0x2000..0x2030; see
 :mod:`balloon_hand_io.sim.control_client`). The control node is not part of the fixture: it
@@ -73,6 +73,8 @@ CONTROL_OBJECTS = {
     0x2010: ("Heartbeat enabled (sub = node id)", od.UNSIGNED8),
     0x2020: ("Vacuum leak rate [Pa/s] (sub = hand id)", od.UNSIGNED32),
     0x2021: ("Seal mode (sub = hand id; 0 auto, 1 sealed, 2 open)", od.UNSIGNED8),
+    0x2022: ("Valve fails open (sub = hand id; 0/1)", od.UNSIGNED8),
+    0x2023: ("Power cycle the height module (sub = hand id; write 1)", od.UNSIGNED8),
     0x2030: ("Bus gone for [ms] (0 = restore, 0xFFFFFFFF = until restored)", od.UNSIGNED32),
 }
 
@@ -112,6 +114,7 @@ class SimHand:
     valve: Valve
     pressure_pa: float          # gauge, negative = vacuum
     sealed: bool
+    valve_failed_open: bool = False   # injected: the valve vents whatever the outputs say
 
 
 @dataclass(frozen=True)
@@ -526,6 +529,7 @@ class _VacuumIo(_Device):
         self.pressure = {h.id: 0.0 for h in sim.config.hands}         # [Pa] gauge
         self.channel = {h.id: h.io_channel for h in sim.config.hands}
         self.leak = {h.id: 0.0 for h in sim.config.hands}             # [Pa/s]
+        self.failed_open = {h.id: False for h in sim.config.hands}    # valve vents regardless
         self.t_last: Optional[float] = None                            # pressures are valid at this time
 
     def valve(self, hand_id: int) -> Valve:
@@ -579,7 +583,9 @@ class _VacuumIo(_Device):
             return
         s = self.sim.config.simulation
         for hand_id in self.pressure:
-            valve = self.valve(hand_id)
+            # a valve that fails open vents; the output byte (what TPDO1 reports) still says
+            # what was commanded, as a real valve's coil output would
+            valve = Valve.RELEASE if self.failed_open[hand_id] else self.valve(hand_id)
             sealed = self.sim._sealed_locked(hand_id)
             if valve == Valve.VACUUM:
                 goal, tau = (s.supply_pressure_pa if sealed else s.unsealed_pressure_pa), s.evacuation_time_constant_s
@@ -796,7 +802,8 @@ class VirtualFixture:
             assert self._io is not None
             hands[hand_id] = SimHand(hand_id=hand_id, valve=self._io.valve(hand_id),
                                      pressure_pa=self._io.pressure[hand_id],
-                                     sealed=self._sealed_locked(hand_id), **drive.snapshot_parts())
+                                     sealed=self._sealed_locked(hand_id),
+                                     valve_failed_open=self._io.failed_open[hand_id], **drive.snapshot_parts())
         return SimSnapshot(hands=hands, bus_up=not self._muted, heartbeats=dict(self._hb_enabled),
                            time_s=now)
 
@@ -865,6 +872,38 @@ class VirtualFixture:
             assert self._io is not None
             self._io.leak[hand_id] = float(rate_pa_s)
 
+    def valve_fails_open(self, hand_id: int, failed: bool = True) -> None:
+        """Hand ``hand_id``'s valve fails open: the line vents (pressure toward 0) whatever the
+        commanded outputs are, and the I/O keeps reporting the commanded outputs. ``False``
+        repairs it. While the fixture holds with that hand this must end in ``vacuum_lost``."""
+        self._check_hand(hand_id)
+        with self._lock:
+            assert self._io is not None
+            self._io._integrate(time.monotonic())       # the old state acted until now
+            self._io.failed_open[hand_id] = bool(failed)
+
+    def power_cycle(self, hand_id: int) -> None:
+        """Hand ``hand_id``'s height module loses power and boots again: its object dictionary is
+        back to the EDS values, the position counter restarts at 0 where the carriage stands (not
+        homed), the drive is in SWITCH ON DISABLED, and it sends a boot-up message and its EDS
+        heartbeat. The master must see the reboot and re-commission the drive."""
+        self._check_hand(hand_id)
+        with self._lock:
+            old = self._drives[hand_id]
+            node = old.node
+            node.nmt.stop_heartbeat()
+            node.data_store.clear()
+            new = _Drive(self, node, next(h for h in self.config.hands if h.id == hand_id))
+            new.switch_pos = old.switch_pos - old.pos           # the carriage did not move
+            node._read_callbacks[node._read_callbacks.index(old.read)] = new.read
+            node._write_callbacks[node._write_callbacks.index(old.write)] = new.write
+            self._drives[hand_id] = self._devices[node.id] = new
+            if not self._muted:
+                node.nmt.send_command(0x81)                     # boot-up message
+                node.nmt.send_command(0x80)                     # PRE-OPERATIONAL, heartbeat
+                if not self._hb_enabled.get(node.id, True):
+                    node.nmt.stop_heartbeat()
+
     def bus_gone(self, duration_s: Optional[float] = None) -> None:
         """All fixture devices drop off the bus (no frames in or out; physics goes on), for
         ``duration_s`` seconds or until :meth:`bus_restore`."""
@@ -916,6 +955,10 @@ class VirtualFixture:
                 if index == 0x2021:
                     override = self._seal_override[subindex]
                     return SEAL_AUTO if override is None else SEAL_SEALED if override else SEAL_OPEN
+                if index == 0x2022 and self._io:
+                    return int(self._io.failed_open[subindex])
+                if index == 0x2023:
+                    return 0
             if index == 0x2030:
                 return BUS_GONE_FOREVER if self._muted else 0
         return None
@@ -954,3 +997,7 @@ class VirtualFixture:
                 if value not in (SEAL_AUTO, SEAL_SEALED, SEAL_OPEN):
                     raise SdoAbortedError(ABORT_VALUE_RANGE)
                 self.set_sealed(subindex, None if value == SEAL_AUTO else value == SEAL_SEALED)
+            elif index == 0x2022:
+                self.valve_fails_open(subindex, bool(value))
+            elif index == 0x2023 and value:
+                self.power_cycle(subindex)
