@@ -7,6 +7,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from ft_sensor_node.dynpick_protocol import wrench_to_counts
 from ft_sensor_node.sim.dynpick_emulator import DynPickEmulator
 
 SENS = (24.9, 24.6, 24.5, 1664.7, 1639.7, 1638.0)
@@ -132,3 +133,64 @@ def test_bad_parameter_exits_with_a_clear_error(procs):
                         "rate_hz:=5000.0", name="bad")
     assert node.popen.wait(20) == 2
     assert "rate_hz" in node.output and "5000" in node.output
+
+
+def test_late_burst_and_corrupt_counts_never_reach_the_topic(procs, ros_probe, tmp_path):
+    """The fault campaign's case through the node: a stall answered late in one burst."""
+    f0, slope = -150.0, 20.0                   # Fz ramp: the value says when it was sampled
+    emu = DynPickEmulator(SENS, link_path=tmp_path / "dynpick_ramp").start()
+    emu.set_source(lambda t: (0.0, 0.0, f0 + slope * t, 0.0, 0.0, 0.0))
+    wall_minus_mono = time.time_ns() - time.monotonic_ns()
+    try:
+        got = ros_probe.subscribe(WrenchStamped, "/ft_sensor/wrench", RELIABLE)
+        diags = ros_probe.subscribe(DiagnosticArray, "/diagnostics", 50)
+        node = _node(procs, emu.port_path, "rate_hz:=100.0", "diagnostics_period_s:=0.2",
+                     "max_sample_age_s:=0.1")
+        node.wait_for_line(r"DynPick connected on", 20)
+        assert ros_probe.wait_for(got, 50, 10)
+        n0 = len(ros_probe.snapshot(got))
+        emu.hold(0.76)
+        time.sleep(1.5)
+        good = emu.true_wrench()
+        counts = list(wrench_to_counts(good, SENS))
+        emu.replace_counts([0x4000] + counts[1:], 1)                 # not a 14-bit count
+        time.sleep(0.1)
+        emu.replace_counts(counts[:2] + [counts[2] + 4000] + counts[3:], 1)   # +163 N in 10 ms
+        time.sleep(1.0)
+        msgs = ros_probe.snapshot(got)
+        level_seen = {d.status[0].level for _, d in ros_probe.snapshot(diags)}
+        _, values = _diag(ros_probe.snapshot(diags))
+    finally:
+        emu.stop()
+    after = msgs[n0:]
+    assert len(after) > 100
+    late_at_receipt = 0
+    for received_ns, m in after:
+        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        true_ns = wall_minus_mono + int((emu._t0 + (m.wrench.force.z - f0) / slope) * 1e9)
+        assert stamp - true_ns <= 5e6, "stamp later than the sampling"       # honest
+        assert stamp <= received_ns                                           # never in the future
+        late_at_receipt += received_ns - stamp > 0.15e9
+    # the node drops anything older than the bound before publishing (library tests check that
+    # against the delivery time); at the probe DDS delivery on 2 loaded cores adds to it, so a
+    # rare late delivery is tolerated here; the honest-stamp check above is what a backlog
+    # stamped at read time (0.76 s in the fault campaign) fails
+    assert late_at_receipt <= len(after) // 50, f"{late_at_receipt} of {len(after)} late"
+    fz = [m.wrench.force.z for _, m in after]
+    assert all(b - a < 1.0 for a, b in zip(fz, fz[1:]))      # no corrupt value published
+    assert emu.stats.bursts == 1 and emu.stats.frames_replaced == 2
+    for key in ("backlog_bytes_discarded", "backlog_frames_discarded", "input_backlog_bytes",
+                "last_sample_age_s", "samples_dropped_stale", "samples_dropped_implausible"):
+        assert key in values, key
+    assert int(values["backlog_frames_discarded"]) + int(values["samples_dropped_stale"]) >= 5
+    assert int(values["samples_dropped_out_of_range"]) == 1
+    assert int(values["samples_dropped_jump"]) == 1
+    assert float(values["last_sample_age_s"]) < 0.1
+    assert DiagnosticStatus.WARN in level_seen or DiagnosticStatus.ERROR in level_seen
+
+
+def test_bad_max_sample_age_exits_with_a_clear_error(procs):
+    node = procs.python("-m", "ft_sensor_node.ft_sensor_node", "--ros-args", "-p",
+                        "max_sample_age_s:=-0.5", name="bad_age")
+    assert node.popen.wait(20) == 2
+    assert "max_sample_age_s" in node.output and "-0.5" in node.output
