@@ -166,6 +166,10 @@ def main() -> int:
         "lost_published_to_recorded": published["published"] - recorded,
         "garbled": published["frames_garbled"], "timeouts": published["timeouts"],
         "overruns": published["overruns"], "stamps_in_order": in_order,
+        "dropped_stale": published.get("samples_dropped_stale", 0),
+        "dropped_implausible": (published.get("samples_dropped_out_of_range", 0)
+                                + published.get("samples_dropped_jump", 0)),
+        "backlog_frames_discarded": published.get("backlog_frames_discarded", 0),
         "achieved_rate_hz": (recorded - 1) / session_s if session_s else 0.0,
         "latency_ms": {"median": statistics.median(latency_ms), "p99": pct(latency_ms, 0.99),
                        "max": max(latency_ms)},
@@ -183,6 +187,8 @@ def main() -> int:
     print(f"  published {result['published']:>8}   (garbled {result['garbled']}, timeouts "
           f"{result['timeouts']}, read after shutdown began {result['dropped_at_shutdown']}, "
           f"overruns {result['overruns']})")
+    print(f"  dropped   stale {result['dropped_stale']}, implausible {result['dropped_implausible']}, "
+          f"backlog frames discarded {result['backlog_frames_discarded']}")
     print(f"  recorded  {recorded:>8}   (bag complete: {info.complete}, {info.size_bytes / 1e6:.1f} MB)")
     print(f"  lost: emitted->published {result['lost_emitted_to_published']}, "
           f"published->recorded {result['lost_published_to_recorded']}")

@@ -10,6 +10,10 @@ ft_sensor:
     continuous: false            # use the sensor's continuous output (S/E) instead of polling
     read_timeout_s: 0.05         # longest wait for one frame
     reconnect_period_s: 1.0      # wait between reconnect attempts
+    max_sample_age_s: 0.1        # a sample older than this (honest stamp vs now) is never published
+    max_force_rate_n_s: 5000.0   # plausibility: force jump limit (a break-away at 50 Hz stays below)
+    max_torque_rate_nm_s: 500.0  # plausibility: torque jump limit
+    continuous_rate_hz: 1000.0   # the sensor's output rate in continuous mode (burst stamps)
     qos_depth: 1000              # reliable keep-last depth of /ft_sensor/wrench
     qos_transient_local: true    # a late recorder still gets the last qos_depth samples
     diagnostics_period_s: 1.0
