@@ -13,7 +13,8 @@ limits:                       # the safety guard (command_guard.py); stops motio
   max_torque_nm: 12.0         #   paper's directional peaks reach 89 N and 6.4 N·m
   max_external_force_n: 60.0  # the arm's own external-wrench estimate (real backend, if published)
   max_external_torque_nm: 15.0
-  ft_timeout_s: 0.25          # no F/T sample for this long stops motion (DynPick runs at 50 Hz)
+  ft_timeout_s: 0.25          # newest F/T sample (its stamp's time) this old stops motion (DynPick: 50 Hz)
+  fixture_state_timeout_s: 0.3  # no /fixture/state for this long stops motion (balloon_hand_io: >= 10 Hz)
   workspace_min_m: [0.15, -0.5, 0.02]   # TCP position box, world frame
   workspace_max_m: [0.9, 0.5, 0.9]
 

@@ -190,7 +190,8 @@ class LimitsConfig(_Strict):
     max_torque_nm: float = Field(12.0, gt=0)           # |M| of the fixture wrench minus baseline
     max_external_force_n: float = Field(60.0, gt=0)    # arm's own external-wrench estimate (real)
     max_external_torque_nm: float = Field(15.0, gt=0)
-    ft_timeout_s: float = Field(0.25, gt=0)            # no F/T sample for this long stops motion
+    ft_timeout_s: float = Field(0.25, gt=0)            # newest F/T sample this old stops motion
+    fixture_state_timeout_s: float = Field(0.3, gt=0)  # no /fixture/state for this long stops motion
     workspace_min_m: Vec3 = (0.15, -0.5, 0.02)          # TCP box, world frame
     workspace_max_m: Vec3 = (0.9, 0.5, 0.9)
 

@@ -13,6 +13,16 @@ def wrench_to_array(msg: Wrench) -> np.ndarray:
                      msg.torque.x, msg.torque.y, msg.torque.z], dtype=float)
 
 
+def stamp_age_s(stamp, now_ns: int) -> float:
+    """How old a message stamped ``stamp`` (``builtin_interfaces/Time``) is at ``now_ns`` (the
+    receiver's ROS clock, ns), clamped at 0 (a stamp from the future counts as fresh). An unset
+    stamp (0) gives 0: the publisher did not say when, so only the arrival time can be judged."""
+    stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    if stamp_ns == 0:
+        return 0.0
+    return max(0.0, (int(now_ns) - stamp_ns) * 1e-9)
+
+
 def array_to_wrench(values) -> Wrench:
     w = Wrench()
     v = [float(x) for x in values]

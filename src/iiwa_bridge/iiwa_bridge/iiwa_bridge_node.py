@@ -5,11 +5,16 @@ Interfaces (relative names; with the default namespace):
 - action ``/iiwa/run_operation`` (``fixture_msgs/action/RunOperation``): one goal at a time,
   cancelable; feedback every ``feedback_period_s``.
 - service ``/iiwa/arm`` (``std_srvs/srv/SetBool``): arm/disarm; motion on the real backend needs it.
-- publishes ``/joint_states`` (sim backend, every control period) and ``/iiwa/tcp_pose``
-  (``geometry_msgs/PoseStamped``, robot base frame "iiwa_base").
-- subscribes ``/ft_sensor/wrench`` (reliable, depth 100) and ``/fixture/fault`` (reliable,
-  transient-local); on the real backend the driver's joint states, optionally its
-  external-wrench estimate.
+- publishes ``/joint_states`` (sim backend, every control period), ``/iiwa/tcp_pose``
+  (``geometry_msgs/PoseStamped``, robot base frame "iiwa_base") and ``/iiwa/operation_active``
+  (``std_msgs/Bool``, reliable, volatile, depth 1; at 10 Hz and on every change).
+- subscribes ``/ft_sensor/wrench`` (reliable, depth 100; each sample's stamp gives its age),
+  ``/fixture/fault`` (reliable, transient-local), ``/fixture/state`` (reliable, depth 10: the
+  fixture supervisor's liveness), ``/iiwa/operation_lease`` (``std_msgs/String``, best effort so
+  that any publisher matches, depth 10: the client's lease); on the real backend the driver's
+  joint states, optionally its external-wrench estimate.
+- watches the subscriber count of the action's feedback topic while a goal runs: a client that
+  exits without a lease is noticed when its feedback subscription disappears.
 """
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ import threading
 import numpy as np
 from cell_common.node_main import run_node
 from fixture_msgs.action import RunOperation
-from fixture_msgs.msg import FixtureFault
+from fixture_msgs.msg import FixtureFault, FixtureState
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -26,12 +31,12 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
 from std_srvs.srv import SetBool
 
 from .backend.sim import SimulatedArm
-from .command_guard import CommandGuard
 from .config import BridgeConfig, load_bridge_config, load_cell_geometry
-from .conversions import array_to_wrench, goal_from_msg, se3_to_pose, wrench_to_array
+from .conversions import array_to_wrench, goal_from_msg, se3_to_pose, stamp_age_s, wrench_to_array
 from .errors import ConfigError, IiwaBridgeError
 from .kinematics import JOINT_NAMES, IiwaKinematics
 from .runner import BridgeCore
@@ -42,6 +47,13 @@ from .tools.robotiq_hande import RobotiqHandE
 WRENCH_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+FIXTURE_STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# best effort: matches a reliable and a best-effort publisher alike; a lost renewal is covered
+# by the next one (10 Hz against a 0.5 s timeout)
+LEASE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+ACTIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+ACTIVE_PERIOD_S = 0.1
 
 READ_ONLY = ParameterDescriptor(read_only=True)
 
@@ -58,6 +70,9 @@ class IiwaBridgeNode(Node):
         p("urdf_file", "", READ_ONLY)                        # "" = package urdf/iiwa14.urdf
         p("wrench_topic", "ft_sensor/wrench", READ_ONLY)
         p("fault_topic", "fixture/fault", READ_ONLY)
+        p("fixture_state_topic", "fixture/state", READ_ONLY)
+        p("lease_topic", "iiwa/operation_lease", READ_ONLY)
+        p("operation_active_topic", "iiwa/operation_active", READ_ONLY)
         p("joint_states_topic", "joint_states", READ_ONLY)
         p("tcp_pose_topic", "iiwa/tcp_pose", READ_ONLY)
         p("command_topic", "joint_trajectory_controller/joint_trajectory", READ_ONLY)
@@ -74,6 +89,8 @@ class IiwaBridgeNode(Node):
         p("simulate_tools", True, READ_ONLY)
         p("simulated_object_width_m", 0.02, READ_ONLY)
         p("require_ft", True, READ_ONLY)
+        p("require_fixture_state", True, READ_ONLY)
+        p("client_lease_timeout_s", 0.5, READ_ONLY)         # 0 = leases ignored
         p("joint_state_timeout_s", 0.2, READ_ONLY)
         p("feedback_period_s", 0.1)
         g = lambda name: self.get_parameter(name).value  # noqa: E731
@@ -94,6 +111,10 @@ class IiwaBridgeNode(Node):
         self.geometry = load_cell_geometry(g("cell_geometry_file") or None)
         self.kin = IiwaKinematics(g("urdf_file") or None, self.geometry.tool_offsets())
         self.base_frame_id = g("base_frame_id")
+        lease_timeout = g("client_lease_timeout_s")
+        if not isinstance(lease_timeout, float) or lease_timeout < 0:
+            raise ConfigError(f"parameter client_lease_timeout_s: {lease_timeout!r} is not a number >= 0 "
+                              "(0 = off)")
         self.feedback_period_s = g("feedback_period_s")
 
         # ---------------------------------------------------------------- backend
@@ -123,13 +144,27 @@ class IiwaBridgeNode(Node):
         tool = self._make_tool(g)
         self.core = BridgeCore(self.kin, self.geometry, self.config, self.backend, self.tool_name,
                                tool, require_ft=g("require_ft"),
-                               joint_state_timeout_s=g("joint_state_timeout_s"))
+                               joint_state_timeout_s=g("joint_state_timeout_s"),
+                               require_fixture_state=g("require_fixture_state"),
+                               client_lease_timeout_s=lease_timeout)
 
         # ---------------------------------------------------------------- ROS wiring
         self.create_subscription(WrenchStamped, g("wrench_topic"), self._on_wrench, WRENCH_QOS,
                                  callback_group=self.input_group)
         self.create_subscription(FixtureFault, g("fault_topic"), self._on_fault, LATCHED_QOS,
                                  callback_group=self.input_group)
+        self.create_subscription(FixtureState, g("fixture_state_topic"), self._on_fixture_state,
+                                 FIXTURE_STATE_QOS, callback_group=self.input_group)
+        self.create_subscription(String, g("lease_topic"), self._on_lease, LEASE_QOS,
+                                 callback_group=self.input_group)
+        self.active_pub = self.create_publisher(Bool, g("operation_active_topic"), ACTIVE_QOS)
+        self._active_lock = threading.Lock()
+        self._active_last: bool | None = None
+        self.create_timer(ACTIVE_PERIOD_S, lambda: self._publish_active(periodic=True),
+                          callback_group=self.control_group)
+        # rclpy's action server publishes feedback on <action>/_action/feedback; every action
+        # client subscribes to it, so its subscriber count tells whether a client is still there
+        self._feedback_topic = f"{g('action_name')}/_action/feedback"
         self.tcp_pub = self.create_publisher(PoseStamped, g("tcp_pose_topic"), 10)
         self.arm_srv = self.create_service(SetBool, g("arm_service"), self._on_arm,
                                            callback_group=self.input_group)
@@ -151,6 +186,9 @@ class IiwaBridgeNode(Node):
             f"max_torque_nm={self.config.limits.max_torque_nm} "
             f"workspace={list(self.config.limits.workspace_min_m)}..{list(self.config.limits.workspace_max_m)} "
             f"ft_timeout_s={self.config.limits.ft_timeout_s} "
+            f"require_fixture_state={g('require_fixture_state')} "
+            f"fixture_state_timeout_s={self.config.limits.fixture_state_timeout_s} "
+            f"client_lease_timeout_s={lease_timeout} "
             f"requires_arming={self.backend.requires_arming} "
             f"geometry={self.geometry.source}")
 
@@ -180,8 +218,14 @@ class IiwaBridgeNode(Node):
                 self._simulators.append(sim)
                 port = sim.port
             self.get_logger().info(f"Hand-E gripper on {port}")
-            return GripperTool(RobotiqHandE(port, g("gripper_device_id")).connect(),
-                               self.config.component.tool_timeout_s)
+            driver = RobotiqHandE(port, g("gripper_device_id"))
+            try:
+                driver.connect()
+            except IiwaBridgeError as exc:
+                # the driver reopens the port by its path on every request: a gripper (or the
+                # simulated cell) that comes up later is found then
+                self.get_logger().warn(f"Hand-E not reachable yet ({exc}); retried on the next request")
+            return GripperTool(driver, self.config.component.tool_timeout_s)
         except IiwaBridgeError as exc:
             self.get_logger().error(f"tool {name} unavailable: {exc}")
             return None
@@ -220,13 +264,21 @@ class IiwaBridgeNode(Node):
         config = self._candidate_config(params)
         if config is not None:
             self.config = config
-            self.core.config = config
-            self.core.guard = CommandGuard(config.limits, require_ft=self.core.require_ft)
+            self.core.update_config(config)
             self.get_logger().info(f"settings updated: {sorted(p.name for p in params)}")
 
     # -------------------------------------------------------------------- inputs
     def _on_wrench(self, msg: WrenchStamped) -> None:
-        self.core.on_wrench(wrench_to_array(msg.wrench))
+        # the sample's age by its stamp (both on the ROS clock), applied to the arrival time on
+        # the core's monotonic clock: a sample that queued or lagged counts as old as it is
+        age = stamp_age_s(msg.header.stamp, self.get_clock().now().nanoseconds)
+        self.core.on_wrench(wrench_to_array(msg.wrench), age_s=age)
+
+    def _on_fixture_state(self, _msg: FixtureState) -> None:
+        self.core.on_fixture_state()
+
+    def _on_lease(self, msg: String) -> None:
+        self.core.on_lease(msg.data)
 
     def _on_fault(self, msg: FixtureFault) -> None:
         text = f"{msg.code} (hand {msg.hand_id}): {msg.description}" if msg.active else ""
@@ -243,12 +295,31 @@ class IiwaBridgeNode(Node):
         return response
 
     # -------------------------------------------------------------------- control loop
+    def _operation_active(self) -> bool:
+        with self._goal_lock:
+            return self._goal_active or self.core.running
+
+    def _publish_active(self, periodic: bool = False) -> None:
+        """``operation_active`` at 10 Hz (``periodic``) and at once on every change."""
+        if not self.context.ok():
+            return
+        active = self._operation_active()
+        with self._active_lock:
+            if not periodic and active == self._active_last:
+                return
+            self._active_last = active
+            try:
+                self.active_pub.publish(Bool(data=active))
+            except Exception:  # noqa: BLE001 - publisher gone at shutdown
+                pass
+
     def _control_tick(self) -> None:
         if not self.context.ok():          # shutting down: publishers are gone
             return
         stop = self.core.step()
         if stop is not None:
             self.get_logger().warn(f"motion stopped: {stop}")
+        self._publish_active()
         if self.core.stall_guard.just_stalled:
             self.get_logger().warn(
                 f"control loop was not scheduled for {self.core.stall_guard.last_stall_s:.2f} s; "
@@ -276,6 +347,7 @@ class IiwaBridgeNode(Node):
                 self.get_logger().warn("goal rejected: an operation is running")
                 return GoalResponse.REJECT
             self._goal_active = True
+        self._publish_active()       # before the goal moves anything: no release from now on
         return GoalResponse.ACCEPT
 
     def _execute(self, goal_handle):
@@ -290,12 +362,24 @@ class IiwaBridgeNode(Node):
                 self.get_logger().error(f"operation refused: {exc}")
                 goal_handle.abort()
                 return result
+            holders = self.core.lease_holders
+            self.get_logger().info(f"operation leased by {', '.join(holders)}" if holders else
+                                   "operation not leased (no client lease within "
+                                   f"{self.core.client_lease_timeout_s} s); client watched by its "
+                                   "feedback subscription only")
             done = threading.Event()
             canceled = False
+            feedback_subscribers = 0
             while self.core.running:
                 if goal_handle.is_cancel_requested and not canceled:
                     canceled = True
                     self.core.cancel()
+                count = self.count_subscribers(self._feedback_topic)
+                if count > 0:
+                    feedback_subscribers = max(feedback_subscribers, count)
+                elif feedback_subscribers > 0:
+                    self.core.client_gone(f"action feedback topic {self._feedback_topic} lost its "
+                                          f"last subscriber (the client exited)")
                 fb = RunOperation.Feedback()
                 fb.phase = self.core.phase
                 if self.core.tcp_pose_base is not None:
@@ -323,6 +407,7 @@ class IiwaBridgeNode(Node):
         finally:
             with self._goal_lock:
                 self._goal_active = False
+            self._publish_active()
 
     def destroy_node(self):
         self.core.close()

@@ -4,8 +4,10 @@ Once per control period the caller invokes :meth:`BridgeCore.step`. One cycle:
 
 1. read the arm state; TCP pose by forward kinematics;
 2. the fixture wrench minus the operation's baseline; the :class:`CommandGuard` checks it, the
-   fixture-fault interlock, the F/T timeout, the arm's external-wrench estimate and the workspace
-   box; plus arming, stale arm state and cancel requests;
+   fixture-fault interlock, the fixture supervisor's liveness (its state stream), the F/T
+   timeout (on the samples' own times), the arm's external-wrench estimate, the workspace box
+   and the client's presence (lease, feedback subscription); plus arming, stale arm state and
+   cancel requests;
 3. on a stop: ``backend.hold()`` in this same cycle, the tool is told to stop, the operation ends
    with the stop as failure reason;
 4. otherwise the running primitive gets the cycle's :class:`Observation` and returns the next
@@ -14,12 +16,14 @@ Once per control period the caller invokes :meth:`BridgeCore.step`. One cycle:
 
 A cycle that comes ``control.stall_s`` late means the loop itself was not running (the host was
 busy): the F/T samples and arm states that queued up meanwhile are not taken yet, so for
-``control.stall_settle_s`` the F/T and joint-state timeouts are not judged and the operation is
-not advanced: nothing is commanded, the arm rests at its last setpoint. Every other stop (limits,
-fault, workspace, disarm, cancel) still acts at once (:class:`cell_common.timing.StallGuard`).
+``control.stall_settle_s`` the timeouts (F/T, fixture state, client lease, joint state) are not
+judged and the operation is not advanced: nothing is commanded, the arm rests at its last
+setpoint. Every other stop (limits, fault, workspace, disarm, cancel, a vanished client) still
+acts at once (:class:`cell_common.timing.StallGuard`).
 
-Inputs from other threads (``on_wrench``, ``on_fault``, ``start``, ``cancel``) are thread-safe.
-Times are seconds on ``clock`` (monotonic by default).
+Inputs from other threads (``on_wrench``, ``on_fault``, ``on_fixture_state``, ``on_lease``,
+``client_gone``, ``start``, ``cancel``) are thread-safe. Times are seconds on ``clock``
+(monotonic by default).
 """
 from __future__ import annotations
 
@@ -130,11 +134,19 @@ class BridgeCore:
         require_ft: refuse/stop motion without F/T data (False only for simulation without a
             sensor publisher).
         joint_state_timeout_s: a real arm's state older than this stops motion.
+        require_fixture_state: refuse an operation without a fresh fixture state and stop it
+            when the states stop (``limits.fixture_state_timeout_s``); False only without a
+            fixture supervisor (tests, a bare simulation).
+        client_lease_timeout_s: an operation started while a client lease was fresh stops with
+            ``client_lost`` once no lease renewal came for this long (0: leases are ignored).
     """
 
     def __init__(self, kin: IiwaKinematics, geometry: CellGeometry, config: BridgeConfig,
                  backend: ArmBackend, tool_name: str, tool=None, require_ft: bool = True,
-                 clock=time.monotonic, joint_state_timeout_s: float = 0.2):
+                 clock=time.monotonic, joint_state_timeout_s: float = 0.2,
+                 require_fixture_state: bool = True, client_lease_timeout_s: float = 0.5):
+        if client_lease_timeout_s < 0:
+            raise IiwaBridgeError(f"client_lease_timeout_s must be >= 0 (0: off), got {client_lease_timeout_s}")
         if tool_name not in (*TOOL_FRAMES, "both"):
             raise IiwaBridgeError(f"tool {tool_name!r} unknown; expected one of "
                                   f"{sorted(TOOL_FRAMES) + ['both']}")
@@ -149,9 +161,11 @@ class BridgeCore:
         self.active_tool = names[0]
         self.frame = TOOL_FRAMES[self.active_tool]
         self.tools = self._workers[self.active_tool]
-        self.guard = CommandGuard(config.limits, require_ft=require_ft)
-        self.stall_guard = StallGuard(config.control.stall_s, config.control.stall_settle_s)
         self.require_ft = require_ft
+        self.require_fixture_state = require_fixture_state
+        self.client_lease_timeout_s = float(client_lease_timeout_s)
+        self.guard = self._make_guard(config)
+        self.stall_guard = StallGuard(config.control.stall_s, config.control.stall_settle_s)
         self.clock = clock
         self.joint_state_timeout_s = joint_state_timeout_s
         self.world_T_base = geometry.world_T_base
@@ -160,6 +174,10 @@ class BridgeCore:
         self._lock = threading.Lock()
         self._wrenches: deque[tuple[float, np.ndarray]] = deque(maxlen=4000)
         self._fault = (False, "")
+        self._fixture_state_time: float | None = None
+        self._leases: dict[str, float] = {}       # client name -> time of its latest renewal
+        self._lease_holders: tuple[str, ...] = ()  # clients whose lease the running operation holds
+        self._client_gone = ""
         self._gen = None
         self._started = False
         self._cancel = False
@@ -176,11 +194,45 @@ class BridgeCore:
         self.wrench_delta: np.ndarray | None = None
         self.cycles = 0
 
-    # ------------------------------------------------------------------ inputs (any thread)
-    def on_wrench(self, wrench, t: float | None = None) -> None:
-        w = np.asarray(wrench, dtype=float).reshape(6)
+    def _make_guard(self, config: BridgeConfig) -> CommandGuard:
+        return CommandGuard(config.limits, require_ft=self.require_ft,
+                            require_fixture_state=self.require_fixture_state,
+                            client_lease_timeout_s=self.client_lease_timeout_s)
+
+    def update_config(self, config: BridgeConfig) -> None:
+        """New settings (between operations): the guard is rebuilt with the same requirements."""
         with self._lock:
-            self._wrenches.append((self.clock() if t is None else t, w))
+            self.config = config
+            self.guard = self._make_guard(config)
+
+    # ------------------------------------------------------------------ inputs (any thread)
+    def on_wrench(self, wrench, t: float | None = None, age_s: float = 0.0) -> None:
+        """One F/T sample that arrived at ``t`` (default: now) and was ``age_s`` old then (what
+        its stamp says; negative ages, a stamp from the future, count as 0). The sample's time,
+        ``t - age_s``, is what the F/T timeout and the baseline's freshness judge."""
+        w = np.asarray(wrench, dtype=float).reshape(6)
+        arrival = self.clock() if t is None else t
+        with self._lock:
+            self._wrenches.append((arrival - max(0.0, float(age_s)), w))
+
+    def on_fixture_state(self, t: float | None = None) -> None:
+        """A fixture state arrived (at ``t``, default now): the fixture supervisor is alive."""
+        with self._lock:
+            self._fixture_state_time = self.clock() if t is None else t
+
+    def on_lease(self, client: str, t: float | None = None) -> None:
+        """Client ``client`` renewed its lease (at ``t``, default now)."""
+        if self.client_lease_timeout_s <= 0:
+            return
+        with self._lock:
+            self._leases[str(client)] = self.clock() if t is None else t
+
+    def client_gone(self, reason: str) -> None:
+        """The running operation's client is known to be gone (e.g. its feedback subscription
+        vanished): the next cycle stops with ``client_lost``. Ignored while idle."""
+        with self._lock:
+            if self._gen is not None and not self._client_gone:
+                self._client_gone = reason or "client gone"
 
     def on_fault(self, active: bool, description: str = "") -> None:
         with self._lock:
@@ -194,6 +246,12 @@ class BridgeCore:
     def running(self) -> bool:
         with self._lock:
             return self._gen is not None
+
+    @property
+    def lease_holders(self) -> tuple[str, ...]:
+        """Clients whose lease the running operation holds (empty: not leased)."""
+        with self._lock:
+            return self._lease_holders
 
     def cancel(self) -> None:
         with self._lock:
@@ -232,6 +290,14 @@ class BridgeCore:
                 raise MotionError("another operation is running")
             if self._fault[0]:
                 raise MotionError(f"fixture fault active: {self._fault[1]}")
+            if self.require_fixture_state:
+                limit = self.config.limits.fixture_state_timeout_s
+                if self._fixture_state_time is None:
+                    raise MotionError("no fixture state received (is the fixture supervisor "
+                                      "balloon_hand_io running?)")
+                if now - self._fixture_state_time > limit:
+                    raise MotionError(f"fixture state stale: last {now - self._fixture_state_time:.2f} s "
+                                      f"ago (limit {limit} s)")
             baseline = self._baseline_now(now)
             if baseline is None:
                 if self.require_ft:
@@ -260,6 +326,12 @@ class BridgeCore:
             self._gen = gen
             self._started = False
             self._cancel = False
+            # the clients whose lease is fresh now hold this operation; a client that starts
+            # leasing later (a restarted sequencer) does not keep an orphaned operation alive
+            self._lease_holders = tuple(
+                name for name, t in self._leases.items()
+                if self.client_lease_timeout_s > 0 and now - t <= self.client_lease_timeout_s)
+            self._client_gone = ""
             self._baseline = baseline
             self._q_cmd = q0
             self._t_start = now
@@ -278,6 +350,7 @@ class BridgeCore:
             except Exception:  # noqa: BLE001 - a generator cleanup error must not mask the stop
                 pass
         self._gen = None
+        self._lease_holders = ()
         marks = self._phase_marks + [("", now)]
         phases = [(name, t1 - t0) for (name, t0), (_, t1) in zip(marks, marks[1:])]
         self.result = OperationResult(success, reason, self._peak.copy(), now - self._t_start, stop,
@@ -300,6 +373,8 @@ class BridgeCore:
             if latest is not None:
                 self.wrench_delta = latest[1] - self._baseline
             wrench_time = latest[0] if latest is not None else None
+            lease_time = (max(self._leases[n] for n in self._lease_holders)
+                          if self._lease_holders else None)
             tcp_world = None
             if state is not None:
                 self.tcp_pose_base = self.kin.fk(state.q, self.frame)
@@ -309,7 +384,9 @@ class BridgeCore:
                     self._peak = np.maximum(self._peak, np.abs(self.wrench_delta))
                 stop = self.guard.check(GuardState(
                     now, self.wrench_delta, wrench_time, fault[0], fault[1], tcp_world,
-                    state.external_wrench if state is not None else None), judge_timeouts=current)
+                    state.external_wrench if state is not None else None,
+                    self._fixture_state_time, lease_time, self._client_gone),
+                    judge_timeouts=current)
                 if stop is None and current and (state is None
                                                  or now - state.stamp_s > self.joint_state_timeout_s):
                     age = "none" if state is None else f"{now - state.stamp_s:.3f} s old"

@@ -129,11 +129,16 @@ def make_harness(cell):
     geo, kin = cell
     made = []
 
-    def make(tool_name: str, tool=None, config: BridgeConfig | None = None, require_ft=True) -> Harness:
+    def make(tool_name: str, tool=None, config: BridgeConfig | None = None, require_ft=True,
+             require_fixture_state=False, client_lease_timeout_s=0.5) -> Harness:
+        """``require_fixture_state`` is False unless the test is about it: the harness feeds no
+        fixture states (the tests that need them call ``core.on_fixture_state``)."""
         config = config or BridgeConfig(component=FAST_GRIPPER)
         clock = FakeClock()
         arm = RecordingArm(config.motion.home_joint_positions_rad, kin.velocity_limits, clock=clock)
-        core = BridgeCore(kin, geo, config, arm, tool_name, tool, require_ft=require_ft, clock=clock)
+        core = BridgeCore(kin, geo, config, arm, tool_name, tool, require_ft=require_ft, clock=clock,
+                          require_fixture_state=require_fixture_state,
+                          client_lease_timeout_s=client_lease_timeout_s)
         h = Harness(core, arm, clock, kin)
         made.append(h)
         h.feed_quiet()

@@ -2,9 +2,15 @@
 
 Roles:
 - ``scenario JSON``: plays the rest of the cell against a running iiwa_bridge node: publishes
-  the F/T stream on /ft_sensor/wrench (quiet, or a scripted response), the latched
-  /fixture/fault, calls /iiwa/arm, sends RunOperation goals and records /joint_states and
-  /iiwa/tcp_pose; prints one ``REPORT {json}`` line per step.
+  the F/T stream on /ft_sensor/wrench (quiet, or a scripted response, or stamped old), the
+  fixture supervisor's /fixture/state at 20 Hz, the latched /fixture/fault, optionally a client
+  lease on /iiwa/operation_lease at 10 Hz, calls /iiwa/arm, sends RunOperation goals and
+  records /joint_states and /iiwa/tcp_pose; prints one ``REPORT {json}`` line per step. Spec
+  keys besides ``steps``: ``sensors`` (default true: F/T, fixture state and fault from this
+  process; false: a pure client, the sensors come from a ``sensors`` peer), ``lease`` (default
+  false). A trigger ``announce`` prints ``TRIGGERED`` (the test then ``kill -9``s this
+  process); ``exit`` ends the process cleanly in the middle of the goal.
+- ``sensors``: only the F/T stream, the fixture state and a cleared fault, until stopped.
 - ``fake_jtc``: a stand-in for ros2_control's joint_trajectory_controller + driver: subscribes to
   the JointTrajectory command topic, moves a SimulatedArm towards each streamed point and
   publishes sensor_msgs/JointState with the driver's joint names (lbr_A1..lbr_A7) at 100 Hz.
@@ -18,30 +24,44 @@ import numpy as np
 import rclpy
 from cell_common.futures import wait_for_future
 from fixture_msgs.action import RunOperation
-from fixture_msgs.msg import FixtureFault
+from fixture_msgs.msg import FixtureFault, FixtureState, HandState
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.action import ActionClient
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WRENCH = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+FIXTURE_STATE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STALE_AGE_S = 2.0                   # "stale" F/T samples are stamped this long before sending
+
+
+class ClientExit(Exception):
+    """A trigger ends the client in the middle of its goal (a clean exit: its node goes away)."""
 
 
 class CellPeer(Node):
     """F/T publisher + fault publisher + action client + recorder."""
 
-    def __init__(self):
-        super().__init__("iiwa_test_peer")
+    def __init__(self, sensors: bool = True, lease: bool = False, name: str = "iiwa_test_peer",
+                 client: bool = True):
+        super().__init__(name)
+        self.sensors = sensors
         self.wrench_pub = self.create_publisher(WrenchStamped, "ft_sensor/wrench", WRENCH)
         self.fault_pub = self.create_publisher(FixtureFault, "fixture/fault", LATCHED)
+        self.fixture_pub = self.create_publisher(FixtureState, "fixture/state", FIXTURE_STATE)
+        self.lease_pub = self.create_publisher(String, "iiwa/operation_lease", 10)
+        self.fixture_mode = "on"        # on | off (the fixture supervisor died)
+        self.lease = lease
         self.arm_client = self.create_client(SetBool, "iiwa/arm")
-        self.action = ActionClient(self, RunOperation, "iiwa/run_operation")
+        # only a client subscribes to the action's feedback (the bridge watches that count)
+        self.action = ActionClient(self, RunOperation, "iiwa/run_operation") if client else None
         self.lock = threading.Lock()
         self.joint_states = []          # (t_recv, q list)
         self.tcp = []                   # (t_recv, xyz)
@@ -56,19 +76,38 @@ class CellPeer(Node):
         self.max_pub_gap = 0.0
         # 50 Hz like the DynPick, from its own thread: independent of the executor's load
         self._running = True
-        self._thread = threading.Thread(target=self._wrench_loop, daemon=True)
-        self._thread.start()
+        self._threads = []
+        if sensors:
+            self._start_loop(0.02, self._publish_wrench)
+            self._start_loop(0.05, self._publish_fixture_state)    # 20 Hz like balloon_hand_io
+        if lease:
+            self._start_loop(0.1, self._publish_lease)            # 10 Hz, as a client must
 
-    def _wrench_loop(self):
-        period = 0.02
+    def _start_loop(self, period, publish):
+        thread = threading.Thread(target=self._loop, args=(period, publish), daemon=True)
+        thread.start()
+        self._threads.append(thread)
+
+    def _loop(self, period, publish):
         next_t = time.monotonic()
         while self._running:
             try:
-                self._publish_wrench()
+                publish()
             except Exception:  # noqa: BLE001 - context gone at shutdown
                 return
             next_t += period
             time.sleep(max(0.0, next_t - time.monotonic()))
+
+    def _publish_fixture_state(self):
+        if self.fixture_mode == "off":
+            return
+        msg = FixtureState()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.hands = [HandState(hand_id=i, holding=True, valve=HandState.VALVE_VACUUM) for i in (1, 2, 3)]
+        self.fixture_pub.publish(msg)
+
+    def _publish_lease(self):
+        self.lease_pub.publish(String(data=self.get_name()))
 
     def _on_js(self, msg):
         with self.lock:
@@ -105,7 +144,11 @@ class CellPeer(Node):
                 w[0] += f
                 w[4] += 0.13 * f
         msg = WrenchStamped()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        stamp = self.get_clock().now()
+        if mode == "stale":
+            from rclpy.duration import Duration
+            stamp = stamp - Duration(seconds=STALE_AGE_S)
+        msg.header.stamp = stamp.to_msg()
         msg.header.frame_id = "ft_sensor"
         (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z,
          msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z) = (float(v) for v in w)
@@ -179,7 +222,9 @@ def motion_after(peer: CellPeer, t0: float) -> dict:
 
 def scenario(spec: dict) -> int:
     rclpy.init()
-    peer = CellPeer()
+    sensors = spec.get("sensors", True)
+    peer = CellPeer(sensors=sensors, lease=spec.get("lease", False),
+                    name=spec.get("name", "iiwa_test_peer"))
     executor = SingleThreadedExecutor()
     executor.add_node(peer)
     spin = threading.Thread(target=executor.spin)
@@ -190,15 +235,18 @@ def scenario(spec: dict) -> int:
             print("REPORT " + json.dumps({"step": "connect", "error": "no action server"}), flush=True)
             return 1
         deadline = time.monotonic() + 10.0
-        while peer.wrench_pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        pub = peer.wrench_pub if sensors else peer.lease_pub if peer.lease else None
+        while pub is not None and pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
-        peer.publish_fault(False)
-        time.sleep(0.8)                    # F/T history for the baseline
+        if sensors:
+            peer.publish_fault(False)
+        time.sleep(0.8)                    # F/T history for the baseline; lease renewals arrive
         for step in spec["steps"]:
             name = step["step"]
             report = {"step": name}
             peer.max_pub_gap = 0.0
             peer.wrench_mode = step.get("wrench", "quiet")
+            peer.fixture_mode = step.get("fixture", "on")
             peer.script = step.get("script", {})
             if "arm" in step:
                 # retry while the driver's joint states have not reached the bridge yet
@@ -247,6 +295,15 @@ def scenario(spec: dict) -> int:
                         p.wrench_mode = "force40"
                     elif what == "ft_off":
                         p.wrench_mode = "off"
+                    elif what == "ft_stale":
+                        p.wrench_mode = "stale"
+                    elif what == "fixture_off":
+                        p.fixture_mode = "off"
+                    elif what == "announce":
+                        print(f"TRIGGERED {time.time():.3f}", flush=True)
+                    elif what == "exit":
+                        print(f"EXITING {time.time():.3f}", flush=True)
+                        raise ClientExit()
                     elif what == "cancel":
                         handle.cancel_goal_async()
                     elif what == "disarm":
@@ -260,6 +317,7 @@ def scenario(spec: dict) -> int:
                     time.sleep(0.3)
                     report["motion_after_trigger"] = motion_after(peer, report["t_action"])
                     peer.wrench_mode = "quiet"      # a fresh quiet baseline for the next step
+                    peer.fixture_mode = "on"
                     time.sleep(0.6)
                 with peer.lock:
                     report["tcp_end"] = peer.tcp[-1][1] if peer.tcp else None
@@ -271,6 +329,8 @@ def scenario(spec: dict) -> int:
             print("REPORT " + json.dumps(report), flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 1
+    except ClientExit:
+        code = 0
     finally:
         peer._running = False
         executor.shutdown()
@@ -324,7 +384,25 @@ def fake_jtc(q0) -> int:
     return 0
 
 
+def sensors() -> int:
+    rclpy.init()
+    peer = CellPeer(sensors=True, name="iiwa_test_sensors", client=False)
+    peer.publish_fault(False)
+    print("sensors ready", flush=True)
+    try:
+        rclpy.spin(peer)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        peer._running = False
+        peer.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "scenario":
         sys.exit(scenario(json.loads(sys.argv[2])))
+    if sys.argv[1] == "sensors":
+        sys.exit(sensors())
     sys.exit(fake_jtc(json.loads(sys.argv[2])))

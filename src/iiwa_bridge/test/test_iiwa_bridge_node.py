@@ -1,10 +1,14 @@
 """The iiwa_bridge node across processes: operations through the action, the safety stops seen
 from outside (F/T limit, fixture fault, F/T silence, cancel), the directional test driven by a
-scripted F/T response from another process, and the real-arm backend against a stand-in for the
-joint_trajectory_controller with arm/disarm."""
+scripted F/T response from another process, the real-arm backend against a stand-in for the
+joint_trajectory_controller with arm/disarm, and the liveness stops: a silent fixture
+supervisor, stale F/T samples, a client that was kill -9'd (lease) or exited (feedback graph)."""
 import json
+import os
 import shutil
+import signal
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -14,7 +18,10 @@ NODE = shutil.which("iiwa_bridge", path=str(Path(sys.executable).parent)) or "ii
 # faster tool settings; a looser F/T timeout than the cell's 0.25 s: these machines are shared and
 # a loaded 2-core box can delay a Python process by a few hundred ms
 FT_TIMEOUT_S = 1.0
-FAST = ["-p", f"limits.ft_timeout_s:={FT_TIMEOUT_S}", "-p", "screw.press_timeout_s:=0.3", "-p", "component.grasp_speed_m_s:=0.15",
+FIXTURE_STATE_TIMEOUT_S = 1.0       # the same reasoning (cell: 0.3 s)
+SLACK_S = 0.6                       # DDS hops and scheduling on a loaded 2-core machine
+FAST = ["-p", f"limits.ft_timeout_s:={FT_TIMEOUT_S}",
+        "-p", f"limits.fixture_state_timeout_s:={FIXTURE_STATE_TIMEOUT_S}", "-p", "screw.press_timeout_s:=0.3", "-p", "component.grasp_speed_m_s:=0.15",
         "-p", "component.open_width_m:=0.03",
         "-p", "directional.approach_height_m:=0.02", "-p", "screw.approach_height_m:=0.02"]
 LBR_NAMES = [f"lbr_A{i}" for i in range(1, 8)]
@@ -27,8 +34,8 @@ def start_node(procs, *params, name="iiwa_bridge"):
     return node
 
 
-def run_scenario(procs, steps, timeout_s=90):
-    peer = procs.python(PEER, "scenario", json.dumps({"steps": steps}), name="peer")
+def run_scenario(procs, steps, timeout_s=90, **spec):
+    peer = procs.python(PEER, "scenario", json.dumps({"steps": steps, **spec}), name="peer")
     try:
         peer.popen.wait(timeout_s)
     except Exception:  # noqa: BLE001 - report what we have
@@ -126,3 +133,92 @@ def test_real_backend_arming_and_directional_test_with_scripted_support_loss(pro
     # the stand-in controller integrated the streamed points: TCP back 20 mm above the grip point
     assert r["tcp_end"][2] == pytest.approx(0.22, abs=2e-3)
     assert got["disarm"]["failure_reason"].startswith("disarmed"), json.dumps(got["disarm"])
+
+
+def test_sim_arm_stops_when_the_fixture_state_stops_or_the_ft_samples_are_stale(procs):
+    """The fixture supervisor dies (its /fixture/state stops, no fault is ever latched): the arm
+    stops within the timeout; no goal starts without a fresh fixture state. F/T samples that
+    keep arriving but are stamped 2 s old stop the motion as the F/T timeout."""
+    start_node(procs, "-p", "tool:=screwdriver")
+    approach = {"phase": "approach", "after_s": 0.1}
+    steps = [
+        {"step": "fixture_silence", "goal": {"kind": "screw_removal", "target": [0.0, 0.0, 0.0]},
+         "trigger": dict(approach, do="fixture_off")},
+        {"step": "no_fixture", "fixture": "off", "sleep": FIXTURE_STATE_TIMEOUT_S + 0.3,
+         "goal": {"kind": "screw_removal", "target": [0.0, 0.0, 0.0]}},
+        {"step": "stale", "sleep": 0.5, "goal": {"kind": "screw_removal", "target": [0.02, 0.0, 0.0]},
+         "trigger": dict(approach, do="ft_stale")},
+        {"step": "fine", "goal": {"kind": "screw_removal", "target": [0.0, 0.0, 0.0]}},
+    ]
+    got = run_scenario(procs, steps)
+    r = got["fixture_silence"]
+    assert r["status"] == 6 and r["failure_reason"].startswith("fixture_state_timeout"), json.dumps(r)
+    assert r["motion_after_trigger"]["last_change_after_s"] < FIXTURE_STATE_TIMEOUT_S + SLACK_S, r
+    assert "no fixture state" in got["no_fixture"]["failure_reason"] or \
+        "fixture state stale" in got["no_fixture"]["failure_reason"], json.dumps(got["no_fixture"])
+    r = got["stale"]
+    assert r["status"] == 6 and r["failure_reason"].startswith("ft_timeout"), json.dumps(r)
+    assert r["max_wrench_gap_s"] < 0.5                  # the samples kept coming
+    assert r["motion_after_trigger"]["last_change_after_s"] < SLACK_S, r
+    assert got["fine"]["success"], json.dumps(got["fine"])
+
+
+def _motion_stop_after(samples, t0_ns):
+    """Seconds from ``t0_ns`` to the last change of the recorded joint positions."""
+    states = [(t, list(m.position)) for t, m in samples if t >= t0_ns]
+    last = t0_ns
+    for (_, q1), (t2, q2) in zip(states, states[1:]):
+        if max(abs(a - b) for a, b in zip(q1, q2)) > 1e-9:
+            last = t2
+    return len(states), (last - t0_ns) * 1e-9
+
+
+def test_client_that_exits_or_is_killed_mid_goal_stops_the_operation(procs, ros_probe):
+    """The sensors come from one process, the client from another. A client without a lease
+    that exits (its node goes away) is noticed by the feedback topic losing its subscriber; a
+    leasing client that is kill -9'd (DDS would notice only after its 20 s participant lease)
+    by its lease not being renewed for client_lease_timeout_s (0.5 s). Both stop with
+    client_lost, and iiwa/operation_active reports the operation at >= 10 Hz."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+    joint_states = ros_probe.subscribe(JointState, "joint_states", 50)
+    active = ros_probe.subscribe(Bool, "iiwa/operation_active",
+                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    node = start_node(procs, "-p", "tool:=gripper")
+    procs.python(PEER, "sensors", name="sensors").wait_for_line("sensors ready", timeout_s=30)
+    # a long directional load (15 s to its bound); the client goes away 0.3 s into it
+    goal = {"kind": "directional", "name": "x-p", "target": [0.0, 0.0, 0.0], "rate": 0.002}
+    load = {"phase": "load", "after_s": 0.3}
+
+    # 1. no lease, clean exit: the feedback graph
+    spec = {"sensors": False, "lease": False, "name": "client_exits",
+            "steps": [{"step": "exit", "goal": goal, "trigger": dict(load, do="exit")}]}
+    client = procs.python(PEER, "scenario", json.dumps(spec), name="client_exits")
+    t_exit = float(client.wait_for_line(r"EXITING (\S+)", timeout_s=60).group(1))
+    node.wait_for_line(r"motion stopped: client_lost: action feedback topic", timeout_s=10)
+    time.sleep(0.5)                                     # joint states keep coming meanwhile
+    n, stopped_after = _motion_stop_after(ros_probe.snapshot(joint_states), int(t_exit * 1e9))
+    assert n > 10 and stopped_after < 1.0 + SLACK_S, stopped_after
+    assert "operation not leased" in node.output
+    client.popen.wait(10)
+
+    # 2. leased, kill -9: the lease
+    spec = {"sensors": False, "lease": True, "name": "cell_sequencer",
+            "steps": [{"step": "killed", "goal": goal, "trigger": dict(load, do="announce")}]}
+    client = procs.python(PEER, "scenario", json.dumps(spec), name="client_killed")
+    client.wait_for_line(r"TRIGGERED", timeout_s=60)
+    t_kill = time.time()
+    os.killpg(client.popen.pid, signal.SIGKILL)
+    node.wait_for_line(r"motion stopped: client_lost: client lease not renewed", timeout_s=10)
+    time.sleep(0.5)
+    n, stopped_after = _motion_stop_after(ros_probe.snapshot(joint_states), int(t_kill * 1e9))
+    assert n > 10 and stopped_after < 0.5 + SLACK_S, stopped_after
+    assert "operation leased by cell_sequencer" in node.output
+
+    # operation_active: true during the goals at >= 10 Hz, false once idle
+    seen = ros_probe.snapshot(active)
+    on = [t for t, m in seen if m.data]
+    assert on and not seen[-1][1].data
+    t_on = [t for t in on if t >= int(t_kill * 1e9) - int(1.5e9)]
+    assert len(t_on) >= 10, len(t_on)                   # the 1.5 s before the kill: >= 10 Hz

@@ -111,3 +111,42 @@ def test_no_compute_box_is_a_communication_error():
     client = OnRobotScrewdriver(f"http://127.0.0.1:{port}/", timeout_s=0.5)
     with pytest.raises(ToolCommunicationError, match="sd_get|cb_is_device"):
         client.loosen(18.0, 0.005)
+
+
+def test_call_recovers_when_the_compute_box_restarts_on_the_same_port():
+    """The box goes away and comes back on the same address: a call made while it is away is
+    retried on a new connection and succeeds once the box answers again."""
+    import threading
+    first = VirtualScrewdriver(feed_rate_m_s=0.1, torque_build_s=0.05).start()
+    port = first.port
+    client = OnRobotScrewdriver(first.url, timeout_s=0.5)     # 3 attempts 0.2 s apart
+    assert client.connected()
+    first.stop()
+    box = {}
+    timer = threading.Timer(0.15, lambda: box.setdefault(
+        "sim", VirtualScrewdriver(port=port, feed_rate_m_s=0.1, torque_build_s=0.05).start()))
+    timer.start()
+    try:
+        client.loosen(18.0, 0.005)                  # refused at first, then the new box answers
+        assert client.reconnects >= 1
+        assert box["sim"].commands[-1][0] == "loosen"
+    finally:
+        timer.join()
+        if "sim" in box:
+            box["sim"].stop()
+
+
+def test_a_motion_command_whose_answer_was_lost_is_not_sent_twice():
+    import http.client as hc
+    client = OnRobotScrewdriver("http://127.0.0.1:1/")
+    calls = []
+
+    class Proxy:
+        def sd_loosen(self, *args):
+            calls.append(args)
+            raise hc.RemoteDisconnected("connection closed without response")
+    client._proxy = Proxy()
+    client._new_proxy = Proxy
+    with pytest.raises(ToolCommunicationError, match="127.0.0.1:1/ sd_loosen.*after 1 attempt"):
+        client._call("sd_loosen", 18, 5.0)
+    assert len(calls) == 1

@@ -127,3 +127,39 @@ def test_fixed_link_path_for_an_external_bridge(tmp_path):
         with RobotiqHandE(str(link)) as g:
             assert g.activate(timeout_s=2.0).ready
     assert not link.exists()
+
+
+def test_next_grip_works_after_the_device_restarts_behind_the_same_path(tmp_path):
+    """The simulated cell's restart: the old pty vanishes, a new one appears behind the same
+    symlink (``gripper_port``). The next grip reopens the port by its path, finds a gripper that
+    is not activated, activates it and grips."""
+    from iiwa_bridge.tools.adapters import GripperTool
+    link = str(tmp_path / "hande")
+    sim = VirtualHandE(object_width_m=0.02, activation_time_s=0.05, link_path=link).start()
+    driver = RobotiqHandE(link).connect()
+    tool = GripperTool(driver, timeout_s=5.0)
+    try:
+        assert tool.grip(60.0, 0.15).object_detected
+        old_device = __import__("os").path.realpath(link)
+        sim.stop()
+        sim = VirtualHandE(object_width_m=0.02, activation_time_s=0.05, link_path=link).start()
+        assert __import__("os").path.realpath(link) != old_device       # a new pty
+        result = tool.grip(60.0, 0.15)
+        assert result.object_detected and result.opening_m == pytest.approx(0.02, abs=0.0005)
+        assert driver.reconnects >= 1
+    finally:
+        driver.close()
+        sim.stop()
+
+
+def test_absent_device_fails_bounded_naming_the_port(tmp_path):
+    import time
+    link = str(tmp_path / "hande")
+    driver = RobotiqHandE(link)                       # 3 attempts 0.2 s apart
+    t0 = time.monotonic()
+    with pytest.raises(ToolCommunicationError, match=f"{link}.*after 3 attempts"):
+        driver.status()
+    assert time.monotonic() - t0 < 2.0
+    with VirtualHandE(activation_time_s=0.01, link_path=link):        # it comes (back): works
+        assert driver.activate(timeout_s=2.0).ready
+    driver.close()

@@ -25,6 +25,15 @@ difference you find on the real Compute Box here):
   0..5 N·m, shank stroke 0..55 mm.
 
 Units at this API are SI (N, m, N·m); millimetres exist only on the wire.
+
+Reconnection: a Compute Box that reboots (or the simulated cell's server that restarts) leaves
+the client's kept-alive HTTP connection dead. A call that fails on the transport drops the
+proxy (its connection and the resolved address) and builds a new one from the URL, then tries
+again, at most ``reconnect_attempts`` times ``reconnect_delay_s`` apart, before raising
+:class:`~iiwa_bridge.errors.ToolCommunicationError` naming the URL. Queries and ``sd_stop`` are
+retried on any transport error; a motion command (``sd_tighten``, ``sd_loosen``,
+``sd_move_shank``) only when the connection was refused, i.e. the box cannot have received it:
+a command whose answer was lost may be running, and sending it twice would screw twice.
 """
 from __future__ import annotations
 
@@ -40,6 +49,8 @@ from ..errors import ToolCommunicationError, ToolError, ToolTimeoutError
 
 SCREWDRIVER_DEVICE_TYPE = 0x80
 DEFAULT_URL = "http://192.168.1.1:41414/"
+#: commands that move the tool: retried only when the box cannot have received them
+MOTION_METHODS = frozenset({"sd_tighten", "sd_loosen", "sd_move_shank"})
 
 
 class CommandResult(IntEnum):
@@ -215,27 +226,50 @@ class OnRobotScrewdriver:
     poll_period_s = 0.02
 
     def __init__(self, url: str = DEFAULT_URL, t_index: int = 0, timeout_s: float = 2.0,
-                 bit_extender_m: float = 0.0):
+                 bit_extender_m: float = 0.0, reconnect_attempts: int = 3,
+                 reconnect_delay_s: float = 0.2):
+        if reconnect_attempts < 1 or reconnect_delay_s < 0:
+            raise ScrewdriverParameterError(f"reconnect_attempts must be >= 1 and reconnect_delay_s "
+                                            f">= 0 (got {reconnect_attempts}, {reconnect_delay_s})")
         self.url = url
         self.t_index = int(t_index)
         self.shank_range_m = (self.SHANK_RANGE_M[0] + bit_extender_m,
                               self.SHANK_RANGE_M[1] + bit_extender_m)
-        self._proxy = xmlrpc.client.ServerProxy(url, transport=_TimeoutTransport(timeout_s),
-                                                allow_none=True)
+        self.timeout_s = timeout_s
+        self.reconnect_attempts = int(reconnect_attempts)
+        self.reconnect_delay_s = float(reconnect_delay_s)
+        self.reconnects = 0            # how often the proxy was rebuilt after a failure
+        self._proxy = self._new_proxy()
         self._lock = threading.Lock()
         self._last_command = ""
 
     # -------------------------------------------------------------- transport
+    def _new_proxy(self) -> xmlrpc.client.ServerProxy:
+        return xmlrpc.client.ServerProxy(self.url, transport=_TimeoutTransport(self.timeout_s),
+                                         allow_none=True)
+
     def _call(self, method: str, *args):
+        last = None
         with self._lock:
-            try:
-                return getattr(self._proxy, method)(self.t_index, *args)
-            except xmlrpc.client.Fault as exc:
-                raise ToolCommunicationError(f"{self.url} {method}: XML-RPC fault "
-                                             f"{exc.faultCode}: {exc.faultString}") from exc
-            except (OSError, socket.timeout, http.client.HTTPException,
-                    xmlrpc.client.ProtocolError) as exc:
-                raise ToolCommunicationError(f"{self.url} {method}: {exc}") from exc
+            for attempt in range(self.reconnect_attempts):
+                if attempt:
+                    time.sleep(self.reconnect_delay_s)
+                    self._proxy = self._new_proxy()
+                    self.reconnects += 1
+                try:
+                    return getattr(self._proxy, method)(self.t_index, *args)
+                except xmlrpc.client.Fault as exc:      # the box answered: no retry
+                    raise ToolCommunicationError(f"{self.url} {method}: XML-RPC fault "
+                                                 f"{exc.faultCode}: {exc.faultString}") from exc
+                except (OSError, socket.timeout, http.client.HTTPException,
+                        xmlrpc.client.ProtocolError) as exc:
+                    last = exc
+                    if method in MOTION_METHODS and not isinstance(exc, ConnectionRefusedError):
+                        break
+        tries = attempt + 1
+        raise ToolCommunicationError(
+            f"Compute Box at {self.url} {method}: {last} (after {tries} attempt{'s' if tries > 1 else ''})"
+        ) from last
 
     @staticmethod
     def _check_range(name: str, value: float, bounds: tuple[float, float], unit: str) -> None:

@@ -23,6 +23,16 @@ Register map (Robotiq Hand-E instruction manual, "Control" / "Modbus RTU" sectio
   manual gives the end points only).
 
 Units at this API are SI: opening in m (distance between the fingers), speed m/s, force N.
+
+Reconnection: a gripper that is power-cycled, or a USB adapter (or the simulated cell's pty)
+that disappears and comes back, leaves the open file descriptor dead even when the same path
+(a udev or test symlink) points at the new device. So every request that fails on the
+transport closes the port, reopens it *by its path* (re-resolving the symlink) and tries again,
+at most ``reconnect_attempts`` times ``reconnect_delay_s`` apart; then it raises
+:class:`~iiwa_bridge.errors.ToolCommunicationError` naming the port. Both requests are
+idempotent (FC16 writes the same registers again, FC03 reads), so a retry cannot do twice
+what was asked once. A device that restarted is not activated; :class:`GripperTool` activates
+it before its next grip.
 """
 from __future__ import annotations
 
@@ -221,9 +231,16 @@ class RobotiqHandE:
     poll_period_s = 0.02
 
     def __init__(self, port: str, device_id: int = DEVICE_ID, baudrate: int = BAUDRATE,
-                 timeout_s: float = 0.3, retries: int = 2, trace_packet=None):
+                 timeout_s: float = 0.3, retries: int = 2, trace_packet=None,
+                 reconnect_attempts: int = 3, reconnect_delay_s: float = 0.2):
+        if reconnect_attempts < 1 or reconnect_delay_s < 0:
+            raise GripperParameterError(f"reconnect_attempts must be >= 1 and reconnect_delay_s >= 0 "
+                                        f"(got {reconnect_attempts}, {reconnect_delay_s})")
         self.port = port
         self.device_id = device_id
+        self.reconnect_attempts = int(reconnect_attempts)
+        self.reconnect_delay_s = float(reconnect_delay_s)
+        self.reconnects = 0            # how often the port was reopened after a failure
         self._client = ModbusSerialClient(port, framer=FramerType.RTU, baudrate=baudrate,
                                           bytesize=8, parity="N", stopbits=1, timeout=timeout_s,
                                           retries=retries, trace_packet=trace_packet)
@@ -249,22 +266,40 @@ class RobotiqHandE:
     def __exit__(self, *exc):
         self.close()
 
-    def _write(self, registers: list[int]) -> None:
+    def _transact(self, what: str, request):
+        """``request()`` under the lock; on a transport failure close the port, reopen it by its
+        path and retry (bounded, see the module doc). A Modbus exception *response* (the device
+        answered and refused) is returned, not retried."""
+        last = None
         with self._lock:
-            try:
-                resp = self._client.write_registers(OUTPUT_REGISTER, registers, device_id=self.device_id)
-            except ModbusException as exc:
-                raise ToolCommunicationError(f"Hand-E on {self.port}: write failed: {exc}") from exc
+            for attempt in range(self.reconnect_attempts):
+                if attempt:
+                    time.sleep(self.reconnect_delay_s)
+                    self.reconnects += 1
+                try:
+                    if not self._client.connected and not self._client.connect():
+                        last = "cannot open the serial port"
+                        continue
+                    return request()
+                except ModbusException as exc:
+                    last = str(exc)
+                    self._client.close()        # reopened by path on the next attempt
+                except OSError as exc:          # pyserial errors pymodbus does not wrap
+                    last = str(exc)
+                    self._client.close()
+        raise ToolCommunicationError(
+            f"Hand-E on {self.port}: {what} failed after {self.reconnect_attempts} attempts "
+            f"(port reopened between them): {last}")
+
+    def _write(self, registers: list[int]) -> None:
+        resp = self._transact("write", lambda: self._client.write_registers(
+            OUTPUT_REGISTER, registers, device_id=self.device_id))
         if resp.isError():
             raise ToolCommunicationError(f"Hand-E on {self.port}: write refused: {resp}")
 
     def status(self) -> HandEStatus:
-        with self._lock:
-            try:
-                resp = self._client.read_holding_registers(INPUT_REGISTER, count=3,
-                                                           device_id=self.device_id)
-            except ModbusException as exc:
-                raise ToolCommunicationError(f"Hand-E on {self.port}: read failed: {exc}") from exc
+        resp = self._transact("read", lambda: self._client.read_holding_registers(
+            INPUT_REGISTER, count=3, device_id=self.device_id))
         if resp.isError():
             raise ToolCommunicationError(f"Hand-E on {self.port}: read refused: {resp}")
         return HandEStatus.decode(list(resp.registers))
