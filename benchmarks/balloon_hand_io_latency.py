@@ -13,6 +13,10 @@ Per set-up:
   grip          vacuum on at three sealed hands (line vented to 0 Pa) until all hold; shown with
                 the ideal of the simulator's pressure model (tau * ln(p_supply / (p_supply + threshold)))
 
+The fixture is armed first (Fixture.arm / the fixture/arm service) and the arm reported idle
+(Fixture.set_arm_status / iiwa/operation_active false at 20 Hz): the releases between grips are
+explicit releases of a held object (release_holding), as the interlock requires.
+
 udp and ros need a loopback-only network namespace:
     tools/isolated .venv/bin/python benchmarks/balloon_hand_io_latency.py
 """
@@ -56,6 +60,7 @@ def ideal_grip_s(config, threshold_pa: float) -> float:
 def bench_fixture(fixture: Fixture, config, n_zero: int, n_move: int, n_grip: int) -> dict[str, list[float]]:
     out = {"apply 0 mm": [], "apply 10 mm": [], "grip": []}
     base = {1: 0.03, 2: 0.03, 3: 0.03}
+    assert fixture.arm(True)[0]
     assert fixture.apply_heights(base).success
     for _ in range(n_zero):
         t0 = time.perf_counter()
@@ -67,14 +72,16 @@ def bench_fixture(fixture: Fixture, config, n_zero: int, n_move: int, n_grip: in
         assert fixture.apply_heights(target).success
         out["apply 10 mm"].append(time.perf_counter() - t0)
     for _ in range(n_grip):
-        assert fixture.release().success
+        fixture.set_arm_status(False)                # no arm here: it is idle
+        assert fixture.release(release_holding=True).success
         end = time.monotonic() + 2.0                 # let the line vent to 0 Pa: grip starts from rest
         while time.monotonic() < end and any(abs(r.pressure_pa) > 100 for r in fixture.read_state()):
             time.sleep(0.01)
         t0 = time.perf_counter()
         assert fixture.grip().success
         out["grip"].append(time.perf_counter() - t0)
-    fixture.release()
+    fixture.set_arm_status(False)
+    fixture.release(release_holding=True)
     return out
 
 
@@ -107,6 +114,10 @@ def run_ros(config, args) -> dict[str, list[float]]:
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Bool
+    from std_srvs.srv import SetBool
+
     from fixture_msgs.action import ApplyLayout, Grip
     from fixture_msgs.msg import BalloonHand, FixtureLayout
 
@@ -129,6 +140,10 @@ def run_ros(config, args) -> dict[str, list[float]]:
     threading.Thread(target=executor.spin, daemon=True).start()
     apply = ActionClient(node, ApplyLayout, "fixture/apply_layout")
     grip = ActionClient(node, Grip, "fixture/grip")
+    arm = node.create_client(SetBool, "fixture/arm")
+    arm_status = node.create_publisher(Bool, "iiwa/operation_active", QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE))
+    node.create_timer(0.05, lambda: arm_status.publish(Bool(data=False)))    # the arm is idle
 
     def call(client, goal):
         done = threading.Event()
@@ -163,16 +178,22 @@ def run_ros(config, args) -> dict[str, list[float]]:
         if not ready.wait(60):
             raise RuntimeError("node did not become ready")
         assert apply.wait_for_server(timeout_sec=20) and grip.wait_for_server(timeout_sec=20)
+        assert arm.wait_for_service(timeout_sec=20)
+        armed = threading.Event()
+        arm.call_async(SetBool.Request(data=True)).add_done_callback(
+            lambda f: f.result().success and armed.set())
+        if not armed.wait(10):
+            raise RuntimeError("fixture/arm did not answer")
         call(apply, layout(0.03))
         for _ in range(args.n_zero):
             out["apply 0 mm"].append(call(apply, layout(0.03)))
         for i in range(args.n_move):
             out["apply 10 mm"].append(call(apply, layout(0.04 if i % 2 == 0 else 0.03)))
         for _ in range(args.n_grip):
-            call(grip, Grip.Goal(grip=False))
+            call(grip, Grip.Goal(grip=False, release_holding=True))
             time.sleep(0.8)                          # vent to 0 Pa (10 vent time constants)
             out["grip"].append(call(grip, Grip.Goal(grip=True)))
-        call(grip, Grip.Goal(grip=False))
+        call(grip, Grip.Goal(grip=False, release_holding=True))
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -264,7 +264,8 @@ class BalloonHandIoNode(Node):
             self.fixture.hand_command(msg.hand_id, height_m=msg.height if msg.move else None,
                                       valve=None if msg.valve == HandCommand.VALVE_KEEP else Valve(msg.valve))
         except (BalloonHandIoError, ValueError, KeyError) as exc:
-            self.get_logger().warning(f"hand command refused: {str(exc).strip(chr(34))}")
+            reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            self.get_logger().warning(f"hand command refused: {reason}")
 
     # ------------------------------------------------------------------ actions
     def _execute_apply(self, goal_handle):

@@ -73,7 +73,7 @@ class WatchdogInputs:
         drive_error_codes: hand id -> error code to report with a drive fault.
         pressures_pa: hand id -> gauge pressure [Pa] (None: unknown).
         holding: hand id -> True while the fixture holds the object with that hand
-            (vacuum commanded and holding reached since; cleared by a commanded release).
+            (vacuum commanded and holding reached since; cleared only by an explicit release).
         bus_error: text of an error the master's own bus reported, or None.
         rebooted: node ids that sent a boot-up after commissioning (their settings are lost).
     """
