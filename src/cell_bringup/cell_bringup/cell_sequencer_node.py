@@ -6,9 +6,9 @@ real one), sends the operation to the arm (`iiwa/run_operation`, fixture_msgs/ac
 and publishes a TrialMarker on `cell/trial` where the operation's load phase starts and ends.
 Progress goes to `cell/stage_status` (latched).
 
-While an operation of its is outstanding it publishes its name on `iiwa/operation_lease`
-(std_msgs/String, `lease_rate_hz`): the bridge stops an operation whose lease lapses, so a
-sequencer that dies mid-operation does not leave the arm loading the product on its own.
+From its start it publishes its name on `iiwa/operation_lease` (std_msgs/String, `lease_rate_hz`):
+the bridge stops an operation whose lease lapses (`client_lost`), so a sequencer that dies
+mid-operation does not leave the arm loading the product on its own.
 """
 from __future__ import annotations
 
@@ -91,8 +91,8 @@ class CellSequencerNode(Node):
             raise ValueError(f"parameter lease_rate_hz: {lease_rate!r} is not in [1, 100] Hz")
         self.lease_pub = self.create_publisher(String, "iiwa/operation_lease",
                                                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
-        self._leasing = threading.Event()
-        # its own group: a lease must go out while every other callback of this node is busy
+        # always, not only while a goal is out: the bridge leases a goal only to a client whose
+        # lease it already hears; its own group, so the lease goes out while other callbacks wait
         self.create_timer(1.0 / lease_rate, self._renew_lease, callback_group=MutuallyExclusiveCallbackGroup())
         self.create_subscription(StageRequest, "cell/stage", self.on_stage, RELIABLE, callback_group=group)
         self.runner = StageRunner(self, active_phases=p["active_phases"].value,
@@ -170,26 +170,18 @@ class CellSequencerNode(Node):
                                  torque=trial.torque, rate=self.directional_rate)
         goal.target.x, goal.target.y, goal.target.z = (float(v) for v in trial.target)
         goal.direction.x, goal.direction.y, goal.direction.z = (float(v) for v in trial.direction)
-        self._renew_lease(now=True)         # the goal must find the lease running
-        self._leasing.set()
-        try:
-            handle = wait_for_future(self.arm.send_goal_async(
-                goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0, "goal response")
-            if not handle.accepted:
-                return OperationOutcome(False, "goal rejected by the arm")
-            response = wait_for_future(handle.get_result_async(), self.operation_timeout_s,
-                                       "operation result")
-        finally:
-            self._leasing.clear()
+        handle = wait_for_future(self.arm.send_goal_async(
+            goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0, "goal response")
+        if not handle.accepted:
+            return OperationOutcome(False, "goal rejected by the arm")
+        response = wait_for_future(handle.get_result_async(), self.operation_timeout_s, "operation result")
         result = response.result
         if trial.kind == "directional":
             return directional_outcome(bool(result.success), result.failure_reason)
         return OperationOutcome(bool(result.success), result.failure_reason)
 
-    def _renew_lease(self, now: bool = False) -> None:
-        """The timer renews the lease while an operation is outstanding; ``now`` publishes one
-        regardless (before the goal is sent)."""
-        if (now or self._leasing.is_set()) and self.context.ok():
+    def _renew_lease(self) -> None:
+        if self.context.ok():
             self.lease_pub.publish(String(data=self.get_name()))
 
     def mark(self, trial, active):

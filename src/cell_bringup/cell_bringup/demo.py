@@ -5,7 +5,7 @@
 1. plans the shared layout with `fixture-planner plan` (DDPM + BO);
 2. brings the cell up, every node its own process (cell_bringup.bringup), the planner node
    publishing that layout on /fixture/layout;
-3. applies the layout over CAN (ApplyLayout) and grips (Grip);
+3. arms the fixture (fixture/arm), applies the layout over CAN (ApplyLayout) and grips (Grip);
 4. runs stages 0..S with the paper's protocol, each triggered by a StageRequest on /cell/stage,
    while the recorder writes everything to an MCAP bag in bags/;
 5. runs the margin analysis on the bag and writes OUT/report.md: the layout, per-stage quality,
@@ -52,7 +52,7 @@ class CellClient:
         from std_msgs.msg import String
 
         from cell_common.executor import CellExecutor
-        from std_srvs.srv import Trigger
+        from std_srvs.srv import SetBool, Trigger
         from fixture_msgs.action import ApplyLayout, Grip
         from fixture_msgs.msg import FixtureFault, FixtureLayout, StageRequest, StageStatus
 
@@ -73,9 +73,11 @@ class CellClient:
         self.stage_pub = self.node.create_publisher(
             StageRequest, "cell/stage", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.reset_faults = self.node.create_client(Trigger, "fixture/reset_faults")
+        self.arm_fixture_client = self.node.create_client(SetBool, "fixture/arm")
         self.apply = ActionClient(self.node, ApplyLayout, "fixture/apply_layout")
         self.grip = ActionClient(self.node, Grip, "fixture/grip")
         self.ApplyLayout, self.Grip, self.StageRequest, self.Trigger = ApplyLayout, Grip, StageRequest, Trigger
+        self.SetBool = SetBool
         self.executor = CellExecutor()
         self.executor.add_node(self.node)
         threading.Thread(target=self.executor.spin, daemon=True).start()
@@ -153,6 +155,16 @@ class CellClient:
             raise RuntimeError(f"{what} goal rejected")
         return wait_for_future(handle.get_result_async(), max(0.0, deadline - time.monotonic()),
                                what).result
+
+    def arm_fixture(self, timeout_s=10.0):
+        """Arm the fixture: its modules move and its valves vent only while armed (the operator's
+        step before the layout goes on)."""
+        if not self.arm_fixture_client.wait_for_service(timeout_sec=timeout_s):
+            raise TimeoutError(f"no fixture/arm service within {timeout_s:.0f} s")
+        reply = wait_for_future(self.arm_fixture_client.call_async(self.SetBool.Request(data=True)),
+                                timeout_s, "fixture/arm")
+        if not reply.success:
+            raise RuntimeError(f"arming the fixture refused: {reply.message}")
 
     def apply_layout(self, timeout_s=60.0):
         result = self._result(self.apply, self.ApplyLayout.Goal(layout=self.layout), timeout_s,
@@ -293,7 +305,8 @@ def main(argv=None) -> int:
         client.wait_for(lambda: client.layout is not None, 60, "the planner's /fixture/layout")
         # balloon_hand_io publishes a cleared fault once its CANopen devices are connected
         client.fixture_ready(60.0)
-        log("applying the layout over CAN")
+        log("arming the fixture; applying the layout over CAN")
+        client.arm_fixture()
         applied = _retry(client.apply_layout, "apply layout", before_retry=client.fixture_ready)
         log(f"modules at {[round(h, 4) for h in applied.heights]} m; gripping")
         gripped = _retry(client.grip_all, "grip", before_retry=client.fixture_ready)

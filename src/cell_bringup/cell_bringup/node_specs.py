@@ -53,6 +53,8 @@ SIM_BRIDGE_PARAMS = {
     # eight processes share two cores here: a 50 Hz stream can pause for a quarter second
     # without the sensor having stopped, so the F/T watchdog waits twice the real cell's time
     "limits.ft_timeout_s": 0.5,
+    # ... and so can the fixture's 20 Hz state (the real cell: 0.3 s)
+    "limits.fixture_state_timeout_s": 0.5,
 }
 #: The twin's object is at rest a few control cycles after a trial; the real cell keeps the
 #: sequencer's 0.5 s default.
