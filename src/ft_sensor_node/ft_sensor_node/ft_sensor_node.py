@@ -41,7 +41,10 @@ from ft_sensor_node.plausibility import DEFAULT_MAX_FORCE_RATE_N_S, DEFAULT_MAX_
 from ft_sensor_node.sensor_loop import (DEFAULT_CONTINUOUS_RATE_HZ, DEFAULT_MAX_SAMPLE_AGE_S,
                                         MAX_RATE_HZ, SensorLoop)
 from ft_sensor_node.sim.dynpick_emulator import DynPickEmulator
+from ft_sensor_node.stop_signals import StopSignals
 from ft_sensor_node.tare import SoftwareTare
+
+STOP_JOIN_S = 5.0   # longest wait for the reader thread at shutdown (a connect takes < 1 s)
 
 _RUNTIME_PARAMS = ("tare_samples", "tare_hardware", "tare_max_std_force_n",
                    "tare_max_std_torque_nm")
@@ -153,6 +156,8 @@ class FtSensorNode(Node):
         self.pub = self.create_publisher(WrenchStamped, "ft_sensor/wrench", qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.tare = SoftwareTare()
+        # set by destroy_node: from then on the reader thread does not call into rclpy
+        self._closing = False
         self._published = 0
         self._dropped_at_shutdown = 0
         self._count_lock = threading.Lock()
@@ -168,7 +173,7 @@ class FtSensorNode(Node):
             frame_timeout_s=_float("read_timeout_s", g("read_timeout_s")),
             max_sample_age_s=max_age, max_force_rate_n_s=force_rate,
             max_torque_rate_nm_s=torque_rate, continuous_rate_hz=cont_rate,
-            clock=lambda: self.get_clock().now().nanoseconds, log=self._log)
+            clock=self._now_ns, log=self._log)
 
         self.tare_srv = self.create_service(Trigger, "ft_sensor/tare", self._on_tare,
                                             callback_group=ReentrantCallbackGroup())
@@ -212,7 +217,14 @@ class FtSensorNode(Node):
         return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- reader thread side
+    def _now_ns(self) -> int:
+        if self._closing:       # the node's clock may be gone; samples are not published now
+            return time.time_ns()
+        return self.get_clock().now().nanoseconds
+
     def _log(self, level: str, text: str) -> None:
+        if self._closing:
+            return
         # one call site per severity: rclpy refuses a call site whose severity changes
         logger = self.get_logger()
         if level == "debug":
@@ -225,7 +237,8 @@ class FtSensorNode(Node):
             logger.info(text)
 
     def _on_sample(self, sample: Sample) -> None:
-        if not self.context.ok():   # shutting down: rclpy may already have torn the context down
+        # shutting down: rclpy may already have torn the context down
+        if self._closing or not self.context.ok():
             with self._count_lock:
                 self._dropped_at_shutdown += 1
             return
@@ -363,7 +376,13 @@ class FtSensorNode(Node):
                 "backlog_frames_discarded": st.backlog_frames_discarded}
 
     def destroy_node(self):
-        self.loop.stop()
+        # the reader thread must be out of rclpy before the node goes: a thread still inside
+        # rclpy when the interpreter finalises aborts the process (C++ terminate)
+        self._closing = True
+        self.loop.stop(timeout_s=STOP_JOIN_S)
+        if self.loop.running:
+            print("ft_sensor: the reader thread did not stop within "
+                  f"{STOP_JOIN_S:g} s; it no longer calls into rclpy", flush=True)
         if self.emulator is not None:
             self.emulator.stop()
         print("FT_SENSOR_SUMMARY " + json.dumps(self.summary()), flush=True)
@@ -371,7 +390,18 @@ class FtSensorNode(Node):
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    return run_node(FtSensorNode, args=args, num_threads=2, errors={ConfigError: (2, "ft_sensor")})
+    # SIGINT and SIGTERM stop the node the same way; a second one during the shutdown is
+    # ignored (stop_signals.py): exit code 0, no traceback
+    signals = StopSignals().install()
+
+    def make_node() -> FtSensorNode:
+        signals.arm()           # rclpy.init has installed its handler, which chains to ours
+        return FtSensorNode()
+
+    try:
+        return run_node(make_node, args=args, num_threads=2, errors={ConfigError: (2, "ft_sensor")})
+    finally:
+        signals.ignore_further()
 
 
 if __name__ == "__main__":

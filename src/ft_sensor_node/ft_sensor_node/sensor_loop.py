@@ -158,11 +158,20 @@ class SensorLoop:
         return self
 
     def stop(self, timeout_s: float = 2.0) -> None:
+        """Stop the reader thread (waits up to ``timeout_s``) and close the port."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout_s)
-            self._thread = None
-        self.driver.close()
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout_s)
+            if not thread.is_alive():
+                self._thread = None
+        if self._thread is None:
+            self.driver.close()
+
+    @property
+    def running(self) -> bool:
+        """True while the reader thread is alive (also after a :meth:`stop` that timed out)."""
+        return self._thread is not None and self._thread.is_alive()
 
     def request_offset_reset(self, timeout_s: float = 1.0) -> bool:
         """Send the hardware offset reset (``O``) from the reader thread; True once sent."""
@@ -298,3 +307,5 @@ class SensorLoop:
             except DynPickError as exc:
                 self._error("error", f"DynPick error: {exc}")
                 self.driver.mark_disconnected()
+        if self._stop.is_set() and self._thread is None:
+            self.driver.close()      # stop() gave up waiting: the port is closed here instead
