@@ -67,6 +67,8 @@ directional:                  # the paper's 11 directional-load tests
   default_max_rotation_rad: 0.35
   back_off_m: 0.005           # after the stop, reverse by this much (at most the displacement)
   back_off_rad: 0.05
+  max_translation_bound_m: 0.10         # the largest max_displacement a goal may ask (goal_validation.py)
+  max_rotation_bound_rad: 1.0
 
 support_loss:                 # support_loss.py: rise, then collapse below a fraction of the peak
   smoothing_window_s: 0.1     # moving average of |dF| and |dM| (the paper's 0.1 s window)

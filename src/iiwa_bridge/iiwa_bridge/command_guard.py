@@ -48,6 +48,7 @@ class StopReason(str, Enum):
     ARM_STATE_TIMEOUT = "arm_state_timeout"
     CANCELED = "canceled"
     CLIENT_LOST = "client_lost"
+    INTERNAL_ERROR = "internal_error"    # an unexpected exception in the operation (runner.py)
 
 
 @dataclass(frozen=True)

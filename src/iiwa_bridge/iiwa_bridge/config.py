@@ -271,6 +271,18 @@ class DirectionalConfig(_Strict):
     default_max_rotation_rad: float = Field(0.35, gt=0)
     back_off_m: float = Field(0.005, ge=0)
     back_off_rad: float = Field(0.05, ge=0)
+    max_translation_bound_m: float = Field(0.10, gt=0)   # the largest max_displacement a goal may ask
+    max_rotation_bound_rad: float = Field(1.0, gt=0, le=3.14)  # (log3 is unique below pi)
+
+    @model_validator(mode="after")
+    def _defaults_within_bounds(self):
+        if self.default_max_translation_m > self.max_translation_bound_m:
+            raise ValueError(f"default_max_translation_m {self.default_max_translation_m} exceeds "
+                             f"max_translation_bound_m {self.max_translation_bound_m}")
+        if self.default_max_rotation_rad > self.max_rotation_bound_rad:
+            raise ValueError(f"default_max_rotation_rad {self.default_max_rotation_rad} exceeds "
+                             f"max_rotation_bound_rad {self.max_rotation_bound_rad}")
+        return self
 
 
 class SupportLossConfig(_Strict):

@@ -46,3 +46,16 @@ class ToolCommunicationError(ToolError):
 
 class ToolTimeoutError(ToolError, TimeoutError):
     """A tool stayed busy longer than the caller allowed."""
+
+
+class InvalidGoalError(MotionError):
+    """A goal field is not a number, out of its range, or names an unknown kind or test.
+
+    ``str()`` is the goal's ``failure_reason``: ``invalid goal: <field> = <value>: <rule>``
+    (``invalid goal: force = nan: must be a finite number >= 0 N``)."""
+
+    def __init__(self, field: str, value: str, rule: str):
+        super().__init__(f"invalid goal: {field} = {value}: {rule}")
+        self.field = field
+        self.value = value
+        self.rule = rule

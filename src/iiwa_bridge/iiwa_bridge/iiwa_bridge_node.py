@@ -15,10 +15,21 @@ Interfaces (relative names; with the default namespace):
   joint states, optionally its external-wrench estimate.
 - watches the subscriber count of the action's feedback topic while a goal runs: a client that
   exits without a lease is noticed when its feedback subscription disappears.
+
+A goal response carries no reason, so a goal with a bad field is *accepted* and at once aborted
+with ``failure_reason`` = ``invalid goal: <field> = <value>: <rule>`` (nothing moves, no tool is
+called; :mod:`iiwa_bridge.goal_validation`); only a goal that arrives while another runs is
+rejected (logged with the reason). No callback lets an exception out: the executor would end the
+spin with it, and a NaN target once did so from the control tick, leaving the execute callback
+looping on an operation nobody ticked (the process could not exit, every later goal waited
+forever). An unexpected exception ends the one operation with ``internal_error: ...``, holding
+the arm, and the node stays ready for the next goal.
 """
 from __future__ import annotations
 
 import threading
+import time
+import traceback
 
 import numpy as np
 from cell_common.node_main import run_node
@@ -54,6 +65,10 @@ LEASE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 ACTIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 ACTIVE_PERIOD_S = 0.1
+# the execute callback ends a running operation (internal_error, arm held) when the control loop
+# did not complete a cycle for this long: nothing would stop the arm or finish the goal otherwise.
+# Well above the stalls a loaded host produces (StallGuard handles those, 0.1 s and up).
+CONTROL_LOOP_TIMEOUT_S = 3.0
 
 READ_ONLY = ParameterDescriptor(read_only=True)
 
@@ -177,7 +192,7 @@ class IiwaBridgeNode(Node):
         self.timer = self.create_timer(period, self._control_tick, callback_group=self.control_group)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
-        self._last_stop_logged = None
+        self._last_error_logged = ""
 
         self.get_logger().info(
             f"iiwa_bridge ready: backend={self.backend_kind} tool={self.tool_name} "
@@ -316,9 +331,25 @@ class IiwaBridgeNode(Node):
     def _control_tick(self) -> None:
         if not self.context.ok():          # shutting down: publishers are gone
             return
-        stop = self.core.step()
+        try:
+            self._control_cycle()
+        except Exception as exc:  # noqa: BLE001 - an exception out of a callback ends the spin
+            self._log_error_once(f"control tick: {type(exc).__name__}: {exc}",
+                                 traceback.format_exc())
+
+    def _log_error_once(self, message: str, details: str = "") -> None:
+        """Log an unexpected error once (a cycle that fails the same way 100 times a second
+        logs it once, until another error comes)."""
+        if message != self._last_error_logged:
+            self._last_error_logged = message
+            self.get_logger().error(f"{message}\n{details}" if details else message)
+
+    def _control_cycle(self) -> None:
+        stop = self.core.step()         # never raises: a failure ends the operation (internal_error)
         if stop is not None:
             self.get_logger().warn(f"motion stopped: {stop}")
+        if self.core.last_error:
+            self._log_error_once(f"unexpected error in the control cycle: {self.core.last_error}")
         self._publish_active()
         if self.core.stall_guard.just_stalled:
             self.get_logger().warn(
@@ -342,72 +373,108 @@ class IiwaBridgeNode(Node):
 
     # -------------------------------------------------------------------- action
     def _on_goal(self, goal_request) -> GoalResponse:
+        """Accept every goal while idle, a bad one included: its fields are checked in
+        :meth:`_execute`, whose result can carry the reason (a goal response cannot)."""
         with self._goal_lock:
             if self._goal_active or self.core.running:
-                self.get_logger().warn("goal rejected: an operation is running")
+                goal = self.core.goal
+                running = f" ({goal.kind} {goal.name!r}, phase {self.core.phase})" if goal else ""
+                self.get_logger().warn(
+                    f"goal rejected ({goal_request.kind} {goal_request.name!r}): an operation is "
+                    f"running{running}; one goal at a time")
                 return GoalResponse.REJECT
             self._goal_active = True
         self._publish_active()       # before the goal moves anything: no release from now on
         return GoalResponse.ACCEPT
 
     def _execute(self, goal_handle):
-        result = RunOperation.Result()
+        """Run one goal to its result. Never raises: an unexpected exception ends the operation
+        with ``internal_error: execute: ...`` (arm held) and the goal is aborted with it; the
+        operation never outlives this callback."""
         try:
-            goal = goal_from_msg(goal_handle.request)
-            self.get_logger().info(f"operation {goal.kind} {goal.name!r} target {goal.target}")
+            return self._run_goal(goal_handle)
+        except Exception as exc:  # noqa: BLE001 - one goal fails, never the action server
+            reason = f"internal_error: execute: {type(exc).__name__}: {exc}"
+            self.get_logger().error(f"operation failed: {reason}\n{traceback.format_exc()}")
+            self.core.abort(f"execute: {type(exc).__name__}: {exc}")
+            result = RunOperation.Result(success=False, failure_reason=reason)
             try:
-                self.core.start(goal)
-            except IiwaBridgeError as exc:
-                result.success, result.failure_reason = False, str(exc)
-                self.get_logger().error(f"operation refused: {exc}")
                 goal_handle.abort()
-                return result
-            holders = self.core.lease_holders
-            self.get_logger().info(f"operation leased by {', '.join(holders)}" if holders else
-                                   "operation not leased (no client lease within "
-                                   f"{self.core.client_lease_timeout_s} s); client watched by its "
-                                   "feedback subscription only")
-            done = threading.Event()
-            canceled = False
-            feedback_subscribers = 0
-            while self.core.running:
-                if goal_handle.is_cancel_requested and not canceled:
-                    canceled = True
-                    self.core.cancel()
-                count = self.count_subscribers(self._feedback_topic)
-                if count > 0:
-                    feedback_subscribers = max(feedback_subscribers, count)
-                elif feedback_subscribers > 0:
-                    self.core.client_gone(f"action feedback topic {self._feedback_topic} lost its "
-                                          f"last subscriber (the client exited)")
-                fb = RunOperation.Feedback()
-                fb.phase = self.core.phase
-                if self.core.tcp_pose_base is not None:
-                    fb.tcp_pose = se3_to_pose(self.core.tcp_pose_base)
-                if self.core.wrench_delta is not None:
-                    fb.wrench = array_to_wrench(self.core.wrench_delta)
-                goal_handle.publish_feedback(fb)
-                done.wait(self.feedback_period_s)
-            outcome = self.core.result
-            result.success = bool(outcome.success)
-            result.failure_reason = outcome.failure_reason
-            result.peak_wrench = array_to_wrench(outcome.peak_abs)
-            result.duration = float(outcome.duration_s)
-            self.get_logger().info(f"operation {goal.kind} {'succeeded' if outcome.success else 'failed'}"
-                                   f"{': ' + outcome.failure_reason if outcome.failure_reason else ''}; "
-                                   f"peak {np.round(outcome.peak_abs, 3).tolist()}; phases "
-                                   + ", ".join(f"{name} {dt:.2f} s" for name, dt in outcome.phases))
-            if canceled and not outcome.success:
-                goal_handle.canceled()
-            elif outcome.success:
-                goal_handle.succeed()
-            else:
-                goal_handle.abort()
+            except Exception:  # noqa: BLE001 - the handle may be terminal already
+                pass
             return result
         finally:
+            if self.core.running:       # never leave an operation that nobody waits for
+                self.core.abort("execute: the goal ended while its operation was running")
             with self._goal_lock:
                 self._goal_active = False
             self._publish_active()
+
+    def _run_goal(self, goal_handle):
+        result = RunOperation.Result()
+        goal = goal_from_msg(goal_handle.request)
+        self.get_logger().info(f"operation {goal.kind} {goal.name!r} target {goal.target}")
+        try:
+            self.core.start(goal)
+        except IiwaBridgeError as exc:
+            result.success, result.failure_reason = False, str(exc)
+            self.get_logger().error(f"operation refused: {exc}")
+            goal_handle.abort()
+            return result
+        holders = self.core.lease_holders
+        self.get_logger().info(f"operation leased by {', '.join(holders)}" if holders else
+                               "operation not leased (no client lease within "
+                               f"{self.core.client_lease_timeout_s} s); client watched by its "
+                               "feedback subscription only")
+        done = threading.Event()
+        canceled = False
+        feedback_subscribers = 0
+        cycles, cycle_seen = self.core.cycles, time.monotonic()
+        while self.core.running:
+            # the control loop must keep cycling: it is what stops the arm and ends the goal
+            if self.core.cycles != cycles:
+                cycles, cycle_seen = self.core.cycles, time.monotonic()
+            elif time.monotonic() - cycle_seen > CONTROL_LOOP_TIMEOUT_S:
+                self.core.abort(f"{goal.name or goal.kind}: waited {CONTROL_LOOP_TIMEOUT_S:g} s "
+                                f"for the control loop to run a cycle (phase {self.core.phase})")
+                break
+            if (waiting := self.core.long_wait()) is not None:
+                self.get_logger().warn(waiting)
+            if goal_handle.is_cancel_requested and not canceled:
+                canceled = True
+                self.core.cancel()
+            count = self.count_subscribers(self._feedback_topic)
+            if count > 0:
+                feedback_subscribers = max(feedback_subscribers, count)
+            elif feedback_subscribers > 0:
+                self.core.client_gone(f"action feedback topic {self._feedback_topic} lost its "
+                                      f"last subscriber (the client exited)")
+            fb = RunOperation.Feedback()
+            fb.phase = self.core.phase
+            if self.core.tcp_pose_base is not None:
+                fb.tcp_pose = se3_to_pose(self.core.tcp_pose_base)
+            if self.core.wrench_delta is not None:
+                fb.wrench = array_to_wrench(self.core.wrench_delta)
+            goal_handle.publish_feedback(fb)
+            done.wait(self.feedback_period_s)
+        outcome = self.core.result
+        if outcome is None:
+            raise RuntimeError("the operation ended without a result")
+        result.success = bool(outcome.success)
+        result.failure_reason = outcome.failure_reason
+        result.peak_wrench = array_to_wrench(outcome.peak_abs)
+        result.duration = float(outcome.duration_s)
+        self.get_logger().info(f"operation {goal.kind} {'succeeded' if outcome.success else 'failed'}"
+                               f"{': ' + outcome.failure_reason if outcome.failure_reason else ''}; "
+                               f"peak {np.round(outcome.peak_abs, 3).tolist()}; phases "
+                               + ", ".join(f"{name} {dt:.2f} s" for name, dt in outcome.phases))
+        if canceled and not outcome.success:
+            goal_handle.canceled()
+        elif outcome.success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return result
 
     def destroy_node(self):
         self.core.close()

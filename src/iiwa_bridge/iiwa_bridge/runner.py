@@ -21,9 +21,22 @@ judged and the operation is not advanced: nothing is commanded, the arm rests at
 setpoint. Every other stop (limits, fault, workspace, disarm, cancel, a vanished client) still
 acts at once (:class:`cell_common.timing.StallGuard`).
 
+A goal is validated before anything moves (:mod:`iiwa_bridge.goal_validation`): a bad field
+raises :class:`~iiwa_bridge.errors.InvalidGoalError` from :meth:`BridgeCore.start`, naming the
+field and the value. An unexpected exception inside a cycle (a primitive, the guard, a backend
+raising an untyped error) ends the running operation with ``internal_error: <where>: <type>:
+<message>`` and holds the arm in that cycle; :meth:`BridgeCore.step` itself never raises, so the
+node's control loop lives on and the next goal runs. A NaN target once raised a ``ValueError``
+in the Cartesian planner here: it escaped the cycle with the operation still set as running,
+which ended the node's spin and left its action server waiting forever.
+
+Every wait is bounded and named: a tool request by the primitive's ``tool_timeout_s`` (the
+timeout error names the tool and the action); :meth:`BridgeCore.long_wait` says what the
+operation has waited for when a wait passes each ``LONG_WAIT_S`` (the node logs it).
+
 Inputs from other threads (``on_wrench``, ``on_fault``, ``on_fixture_state``, ``on_lease``,
-``client_gone``, ``start``, ``cancel``) are thread-safe. Times are seconds on ``clock``
-(monotonic by default).
+``client_gone``, ``start``, ``cancel``, ``abort``) are thread-safe. Times are seconds on
+``clock`` (monotonic by default).
 """
 from __future__ import annotations
 
@@ -41,13 +54,16 @@ from .backend.base import ArmBackend
 from .command_guard import CommandGuard, GuardState, Stop, StopReason
 from .config import BridgeConfig, CellGeometry
 from .errors import BackendError, IiwaBridgeError, MotionError
+from .goal_validation import GoalValidator
 from .kinematics import TOOL_FRAMES, IiwaKinematics
-from .motions.primitives import (MotionContext, direction_of, Observation, Outcome, ToolRequest,
-                                 ToolState, component_removal, directional_load, screw_removal,
-                                 tightening)
+from .motions.primitives import (MotionContext, Observation, Outcome, ToolRequest, ToolState,
+                                 component_removal, directional_load, screw_removal, tightening)
 
 KIND_TOOL = {"screw_removal": "screwdriver", "tightening": "screwdriver",
              "component_removal": "gripper", "directional": "gripper"}
+#: A wait (a tool request, the node's wait for the control loop) this long is reported, and again
+#: after each further period of this length: where a slow or stuck operation spends its time.
+LONG_WAIT_S = 10.0
 
 
 @dataclass
@@ -83,6 +99,7 @@ class ToolWorker:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="tool")
         self._future: Future | None = None
         self._request: ToolRequest | None = None
+        self.submitted_at = 0.0          # time.monotonic() of the latest submit (tools work in real time)
 
     @property
     def busy(self) -> bool:
@@ -95,7 +112,12 @@ class ToolWorker:
         if method is None:
             raise MotionError(f"tool {getattr(self.tool, 'name', '?')} has no action {request.action!r}")
         self._request = request
+        self.submitted_at = time.monotonic()
         self._future = self._pool.submit(method, **request.kwargs)
+
+    @property
+    def request(self) -> ToolRequest | None:
+        return self._request
 
     def state(self) -> ToolState | None:
         if self._request is None or self._future is None:
@@ -165,6 +187,7 @@ class BridgeCore:
         self.require_fixture_state = require_fixture_state
         self.client_lease_timeout_s = float(client_lease_timeout_s)
         self.guard = self._make_guard(config)
+        self.validator = GoalValidator(config, geometry)
         self.stall_guard = StallGuard(config.control.stall_s, config.control.stall_settle_s)
         self.clock = clock
         self.joint_state_timeout_s = joint_state_timeout_s
@@ -193,6 +216,8 @@ class BridgeCore:
         self.tcp_pose_base: pin.SE3 | None = None
         self.wrench_delta: np.ndarray | None = None
         self.cycles = 0
+        self.last_error = ""            # the latest unexpected exception of a cycle (idle or not)
+        self._wait_reported = 0         # LONG_WAIT_S periods of the current tool wait reported
 
     def _make_guard(self, config: BridgeConfig) -> CommandGuard:
         return CommandGuard(config.limits, require_ft=self.require_ft,
@@ -204,6 +229,7 @@ class BridgeCore:
         with self._lock:
             self.config = config
             self.guard = self._make_guard(config)
+            self.validator = GoalValidator(config, self.geometry)
 
     # ------------------------------------------------------------------ inputs (any thread)
     def on_wrench(self, wrench, t: float | None = None, age_s: float = 0.0) -> None:
@@ -271,14 +297,16 @@ class BridgeCore:
         return np.median(np.array(recent), axis=0)
 
     def start(self, goal: OperationGoal) -> None:
-        """Begin ``goal``; raises :class:`MotionError` (goal rejected) without moving anything."""
+        """Begin ``goal``; raises :class:`MotionError` (goal rejected) without moving anything
+        or calling a tool: :class:`~iiwa_bridge.errors.InvalidGoalError` for a bad field (checked
+        first, see :mod:`iiwa_bridge.goal_validation`), then the preconditions (tool, arming,
+        joint state, fixture fault and state, F/T baseline)."""
+        with self._lock:
+            validator = self.validator
+        validator.validate(goal)
         kind = goal.kind
-        if kind not in KIND_TOOL:
-            raise MotionError(f"unknown operation kind {kind!r}; expected one of {sorted(KIND_TOOL)}")
         if KIND_TOOL[kind] not in self._workers:
             raise MotionError(f"{kind} needs the {KIND_TOOL[kind]}, but the arm carries the {self.tool_name}")
-        if kind == "directional":
-            direction_of(goal.name)           # raises for z-n and unknown names
         if not self.backend.armed:
             raise MotionError("arm is disarmed: call the arm service (SetBool true) first")
         state = self.backend.state()
@@ -341,6 +369,7 @@ class BridgeCore:
             self.last_stop = None
             self.phase = "start"
             self._phase_marks = [("start", now)]
+            self._wait_reported = 0
 
     def _finish(self, success: bool, reason: str, now: float, stop: Stop | None = None,
                 data: dict | None = None) -> None:
@@ -360,7 +389,68 @@ class BridgeCore:
 
     # ------------------------------------------------------------------ the control cycle
     def step(self, dt: float | None = None) -> Stop | None:
-        """One control cycle (see the module doc). Returns the stop issued in this cycle, if any."""
+        """One control cycle (see the module doc). Returns the stop issued in this cycle, if any.
+        Never raises: an unexpected exception ends the running operation with an
+        ``internal_error`` stop (arm held, tool stopped) and is kept in :attr:`last_error`."""
+        try:
+            return self._cycle(dt)
+        except Exception as exc:  # noqa: BLE001 - one operation fails, never the control loop
+            return self._internal_error("control cycle", exc)
+
+    def _internal_error(self, where: str, exc: BaseException) -> Stop | None:
+        """Hold the arm, stop the tool and end the running operation (if any) on ``exc``."""
+        message = f"{where}: {type(exc).__name__}: {exc}"
+        self.last_error = message
+        return self.abort(message)
+
+    def abort(self, message: str) -> Stop | None:
+        """End the running operation now with ``internal_error: message``: the arm holds, the
+        tool is told to stop. For the unexpected (a bug, a control loop that stopped running);
+        returns the stop, or None while idle. Thread-safe; it waits for the cycle's lock at most
+        1 s, and holds the arm even without it."""
+        stop = Stop(StopReason.INTERNAL_ERROR, message)
+        try:
+            self.backend.hold()
+        except Exception:  # noqa: BLE001 - the backend itself may be what failed
+            pass
+        locked = self._lock.acquire(timeout=1.0)
+        try:
+            if self._gen is None:
+                return None
+            self.tools.abort()
+            self._finish(False, str(stop), self.clock(), stop)
+            return stop
+        finally:
+            if locked:
+                self._lock.release()
+
+    def long_wait(self) -> str | None:
+        """What the running operation is waiting for, once each time the wait passes another
+        :data:`LONG_WAIT_S` (``removal: waiting 12 s for the screwdriver's loosen to finish``);
+        None otherwise. Called by the node's execute loop, which logs it."""
+        with self._lock:
+            if self._gen is None or self.goal is None:
+                return None
+            worker, goal = self.tools, self.goal
+            request = worker.request
+            if request is None or not worker.busy:
+                self._wait_reported = 0
+                return None
+            waited = time.monotonic() - worker.submitted_at
+            periods = int(waited // LONG_WAIT_S)
+            if periods <= self._wait_reported:
+                return None
+            self._wait_reported = periods
+            label = goal.name or goal.kind
+            shown = f"{waited:.0f}" if waited >= 10 else f"{waited:.1f}"
+            return (f"{label}: waiting {shown} s for the {self.active_tool}'s {request.action} "
+                    f"to finish (phase {self.phase}; bound {self._tool_timeout_s():g} s)")
+
+    def _tool_timeout_s(self) -> float:
+        return (self.config.screw.tool_timeout_s if self.active_tool == "screwdriver"
+                else self.config.component.tool_timeout_s)
+
+    def _cycle(self, dt: float | None) -> Stop | None:
         dt = self.config.control.period_s if dt is None else dt
         now = self.clock()
         self.cycles += 1
@@ -427,6 +517,13 @@ class BridgeCore:
                 self._finish_disarmed(now)
                 return
             self._finish(False, f"{self.phase}: {exc}", now)
+            return
+        except Exception as exc:  # noqa: BLE001 - a bug in a primitive fails this operation only
+            self.backend.hold()
+            self.tools.abort()
+            stop = Stop(StopReason.INTERNAL_ERROR, f"{self.phase}: {type(exc).__name__}: {exc}")
+            self.last_error = stop.message
+            self._finish(False, str(stop), now, stop)
             return
         if sp.rebaseline:
             baseline = self._baseline_now(now)

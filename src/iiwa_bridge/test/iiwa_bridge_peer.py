@@ -172,8 +172,10 @@ def wait_future(future, timeout_s):
 
 def run_goal(peer: CellPeer, goal_dict: dict, timeout_s: float, during=None) -> dict:
     goal = RunOperation.Goal(kind=goal_dict["kind"], name=goal_dict.get("name", ""))
-    goal.target.x, goal.target.y, goal.target.z = goal_dict.get("target", [0.0, 0.0, 0.0])
-    goal.direction.x, goal.direction.y, goal.direction.z = goal_dict.get("direction", [0.0, 0.0, 0.0])
+    # float(): an int in a float64 field of these wheels is sent as its bit pattern (1 -> 5e-324)
+    goal.target.x, goal.target.y, goal.target.z = (float(v) for v in goal_dict.get("target", [0.0] * 3))
+    goal.direction.x, goal.direction.y, goal.direction.z = (float(v) for v in
+                                                            goal_dict.get("direction", [0.0] * 3))
     goal.force = float(goal_dict.get("force", 0.0))
     goal.torque = float(goal_dict.get("torque", 0.0))
     goal.rate = float(goal_dict.get("rate", 0.0))
@@ -313,6 +315,7 @@ def scenario(spec: dict) -> int:
 
                 t_start = time.monotonic()
                 report.update(run_goal(peer, step["goal"], step.get("timeout_s", 40.0), during))
+                time.sleep(step.get("after_s", 0.0))    # joint states after the result count too
                 if report.get("t_action"):
                     time.sleep(0.3)
                     report["motion_after_trigger"] = motion_after(peer, report["t_action"])
@@ -321,7 +324,12 @@ def scenario(spec: dict) -> int:
                     time.sleep(0.6)
                 with peer.lock:
                     report["tcp_end"] = peer.tcp[-1][1] if peer.tcp else None
-                    report["joint_states"] = sum(1 for t, _ in peer.joint_states if t >= t_start)
+                    during_goal = [q for t, q in peer.joint_states if t >= t_start]
+                    report["joint_states"] = len(during_goal)
+                    # how far any joint moved while the step ran (0: the arm never moved)
+                    report["q_spread"] = (max(max(q[i] for q in during_goal) - min(q[i] for q in during_goal)
+                                              for i in range(7)) if during_goal else None)
+                    report["q_last"] = during_goal[-1] if during_goal else None
                 if step.get("clear_fault"):
                     peer.publish_fault(False)
                     time.sleep(0.3)

@@ -222,3 +222,70 @@ def test_client_that_exits_or_is_killed_mid_goal_stops_the_operation(procs, ros_
     assert on and not seen[-1][1].data
     t_on = [t for t in on if t >= int(t_kill * 1e9) - int(1.5e9)]
     assert len(t_on) >= 10, len(t_on)                   # the 1.5 s before the kill: >= 10 Hz
+
+
+NAN, INF = float("nan"), float("inf")
+# one bad goal per field and kind of mistake: (step, field the reason must name, goal)
+BAD_GOALS = [
+    ("target_nan", "target", {"kind": "screw_removal", "target": [NAN, 0.0, 0.0]}),
+    ("target_inf", "target", {"kind": "tightening", "target": [0.0, INF, 0.0]}),
+    ("target_above_box", "target", {"kind": "screw_removal", "target": [0.0, 0.0, 1.0]}),
+    ("target_in_table", "target", {"kind": "component_removal", "target": [0.0, 0.0, -0.17],
+                                   "direction": [0.0, 0.0, 1.0]}),
+    ("direction_nan", "direction", {"kind": "component_removal", "direction": [NAN, 0.0, 1.0]}),
+    ("direction_zero", "direction", {"kind": "component_removal", "direction": [0.0, 0.0, 0.0]}),
+    ("direction_inf", "direction", {"kind": "screw_removal", "direction": [0.0, 0.0, -INF]}),
+    ("force_nan", "force", {"kind": "screw_removal", "force": NAN}),
+    ("force_inf", "force", {"kind": "component_removal", "direction": [0.0, 0.0, 1.0], "force": INF}),
+    ("force_negative", "force", {"kind": "component_removal", "direction": [0.0, 0.0, 1.0], "force": -5.0}),
+    ("force_screwdriver_range", "force", {"kind": "screw_removal", "force": 50.0}),
+    ("force_above_limit", "force", {"kind": "component_removal", "direction": [0.0, 0.0, 1.0],
+                                    "force": 500.0}),
+    ("torque_nan", "torque", {"kind": "tightening", "torque": NAN}),
+    ("torque_negative", "torque", {"kind": "tightening", "torque": -0.5}),
+    ("torque_range", "torque", {"kind": "tightening", "torque": 8.0}),
+    ("torque_inf_unused", "torque", {"kind": "screw_removal", "torque": INF}),
+    ("rate_nan", "rate", {"kind": "directional", "name": "x-p", "rate": NAN}),
+    ("rate_inf", "rate", {"kind": "directional", "name": "a-p", "rate": INF}),
+    ("rate_negative", "rate", {"kind": "directional", "name": "y-n", "rate": -0.002}),
+    ("rate_too_fast", "rate", {"kind": "directional", "name": "x-p", "rate": 0.5}),
+    ("max_displacement_nan", "max_displacement", {"kind": "directional", "name": "x-p",
+                                                  "max_displacement": NAN}),
+    ("max_displacement_negative", "max_displacement", {"kind": "directional", "name": "b-p",
+                                                       "max_displacement": -0.1}),
+    ("max_displacement_too_far", "max_displacement", {"kind": "directional", "name": "x-p",
+                                                      "max_displacement": 0.5}),
+    ("kind_unknown", "kind", {"kind": "drill"}),
+    ("kind_empty", "kind", {"kind": ""}),
+    ("name_unknown", "name", {"kind": "directional", "name": "up"}),
+    ("name_z_n", "name", {"kind": "directional", "name": "z-n"}),
+]
+
+
+def test_every_bad_goal_is_refused_by_field_and_the_arm_stays_ready(procs):
+    """A bad goal of every field, one after the other (the first, a NaN target, wedged the
+    action server before goals were validated): each is accepted and at once aborted with a
+    reason naming its field and value, the arm does not move, the node logs the refusal; then a
+    good goal succeeds on the same node."""
+    node = start_node(procs, "-p", "tool:=both")
+    steps = [{"step": step, "goal": goal, "timeout_s": 10.0, "after_s": 0.2} for step, _, goal in BAD_GOALS]
+    steps.append({"step": "good", "goal": {"kind": "screw_removal", "target": [0.0, 0.0, 0.0],
+                                           "force": 18.0}})
+    got = run_scenario(procs, steps, timeout_s=150)
+    q_first = got[BAD_GOALS[0][0]]["q_last"]
+    for step, field, goal in BAD_GOALS:
+        r = got[step]
+        assert r.get("status") == 6 and r["success"] is False, (step, json.dumps(r))   # ABORTED
+        assert r["failure_reason"].startswith(f"invalid goal: {field} = "), (step, r["failure_reason"])
+        assert r["duration"] == 0.0 and r["phases"] == [], (step, json.dumps(r))
+        assert r["joint_states"] > 0, step                           # the node kept publishing
+        assert r["q_spread"] == 0.0 and r["q_last"] == q_first, (step, r["q_spread"])  # nothing moved
+        assert f"operation refused: {r['failure_reason']}" in node.output
+    assert "force = nan: must be a finite number >= 0 N" in got["force_nan"]["failure_reason"]
+    good = got["good"]
+    assert good.get("success") and good["status"] == 4, (json.dumps(good), node.output[-3000:])
+    assert procs_alive(node)
+
+
+def procs_alive(proc) -> bool:
+    return proc.popen.poll() is None

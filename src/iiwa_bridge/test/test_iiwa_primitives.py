@@ -233,9 +233,9 @@ def test_bad_directional_goals_are_refused(make_harness, gripper):
     _, tool = gripper
     h = make_harness("gripper", tool)
     from iiwa_bridge.errors import MotionError
-    with pytest.raises(MotionError, match="unknown directional test 'up'"):
+    with pytest.raises(MotionError, match="invalid goal: name = 'up': must be a directional test"):
         h.core.start(OperationGoal("directional", name="up"))
-    with pytest.raises(MotionError, match="z-n is excluded"):
+    with pytest.raises(MotionError, match="invalid goal: name = 'z-n': z-n is excluded"):
         h.core.start(OperationGoal("directional", name="z-n"))
     with pytest.raises(MotionError, match="needs the screwdriver"):
         h.core.start(OperationGoal("screw_removal"))
@@ -251,7 +251,8 @@ def test_tool_changer_uses_the_tcp_of_each_operation(make_harness, screwdriver, 
     assert h.core.result.success, h.core.result.failure_reason
     assert_pose(h, h.arm.positions[-1], expected_pose(h, (0, 0, 0), h.core.config.screw.approach_height_m))
     h.cycles.clear()
-    h.core.start(OperationGoal("component_removal", target=(0.0, 0.0, 0.0)))
+    h.core.start(OperationGoal("component_removal", target=(0.0, 0.0, 0.0),
+                               direction=(0.0, 0.0, 1.0)))
     assert h.core.frame == "tcp_gripper"
     h.run()
     assert h.core.result.success, h.core.result.failure_reason

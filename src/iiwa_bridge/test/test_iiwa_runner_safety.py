@@ -6,7 +6,7 @@ import pytest
 
 from iiwa_bridge.command_guard import StopReason
 from iiwa_bridge.config import BridgeConfig, LimitsConfig
-from iiwa_bridge.errors import MotionError
+from iiwa_bridge.errors import InvalidGoalError, MotionError
 from iiwa_bridge.runner import OperationGoal
 from iiwa_bridge.sim.virtual_screwdriver import VirtualScrewdriver
 from iiwa_bridge.tools.adapters import ScrewdriverTool
@@ -113,11 +113,19 @@ def test_ft_timeout_stops_one_cycle_after_the_deadline(make_harness, screwdriver
 
 
 def test_workspace_box(make_harness, screwdriver):
-    config = BridgeConfig(limits=LimitsConfig(workspace_max_m=(0.9, 0.5, 0.225)))
-    h = make_harness("screwdriver", screwdriver[1], config)
+    narrow = BridgeConfig(limits=LimitsConfig(workspace_max_m=(0.9, 0.5, 0.225)))
+    h = make_harness("screwdriver", screwdriver[1], narrow)
     tcp_z0 = (h.core.world_T_base * h.tcp(h.arm.state().q)).translation[2]
     assert tcp_z0 < 0.225                                # starts inside; the approach rises
+    # a goal whose approach lies outside the box is refused before anything moves ...
+    with pytest.raises(InvalidGoalError, match=r"invalid goal: target = \[0.0, 0.0, 0.0\]: the approach"):
+        start(h)
+    assert not h.core.running and not h.arm.commanded
+    # ... so the guard's box stands for motion that leaves it anyway: the box shrinks under a
+    # valid goal (settings change only between operations in the node; the core allows it)
+    h.core.update_config(BridgeConfig())
     start(h)
+    h.core.update_config(narrow)
     _, stop, q0, q1, moving = run_until_stop(h, lambda hh: None, cycles=2000)
     assert stop.reason == StopReason.WORKSPACE
     z = (h.core.world_T_base * h.tcp(q1)).translation[2]

@@ -90,6 +90,9 @@ def plan_cartesian_move(kin: IiwaKinematics, frame: str, q_start, target: pin.SE
         MotionError: a waypoint is unreachable within the joint limits, or the path flips.
     """
     opt = options or PathOptions()
+    if not np.all(np.isfinite(target.homogeneous)):
+        # a NaN reached math.ceil below as a ValueError once (goals are validated before this)
+        raise MotionError(f"target pose is not finite: {np.round(target.translation, 4).tolist()} m")
     q_start = kin.check_q(q_start)
     start = kin.fk(q_start, frame)
     delta_p = target.translation - start.translation

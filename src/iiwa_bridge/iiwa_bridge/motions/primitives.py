@@ -139,6 +139,11 @@ class MotionContext:
                                np.asarray(m.joint_acceleration_limits_rad_s2, dtype=float)),
             path=PathOptions(m.path_step_m, m.path_step_rad, ik=ik))
 
+    @property
+    def tool(self) -> str:
+        """The tool at the TCP (``tcp_screwdriver`` -> ``screwdriver``): named in timeouts."""
+        return self.frame.removeprefix("tcp_")
+
     def next_seq(self) -> int:
         self._seq += 1
         return self._seq
@@ -212,8 +217,10 @@ def hold(q, phase: str, duration_s: float, dt: float,
 def run_tool(ctx: MotionContext, q, phase: str, action: str, timeout_s: float,
              check: Callable[[Observation], str | None] | None = None,
              phase_of: Callable[[Observation], str] | None = None, **kwargs) -> Step:
-    """Request tool work and hold ``q`` until it is done; raises the tool's error. ``check`` may
-    abort (returns its string via MotionError); ``phase_of(obs)`` may relabel the phase."""
+    """Request tool work and hold ``q`` until it is done, at most ``timeout_s`` (then a
+    :class:`MotionError` naming the tool, the action and the bound); raises the tool's error.
+    ``check`` may abort (returns its string via MotionError); ``phase_of(obs)`` may relabel the
+    phase."""
     request = ToolRequest(action, kwargs, ctx.next_seq())
     zero = np.zeros(7)
     obs = yield Setpoint(phase, q, zero, tool=request)
@@ -228,7 +235,8 @@ def run_tool(ctx: MotionContext, q, phase: str, action: str, timeout_s: float,
         if check is not None and (stop := check(obs)):
             raise MotionError(stop)
         if time.monotonic() > deadline:
-            raise MotionError(f"{action}: no answer from the tool within {timeout_s} s")
+            raise MotionError(f"{label}: waited {timeout_s:g} s for the {ctx.tool}'s {action} to "
+                              "finish (tool_timeout_s)")
         if phase_of is not None:
             label = phase_of(obs)
         obs = yield Setpoint(label, q, zero)
@@ -328,6 +336,8 @@ def component_removal(ctx: MotionContext, q_start, target_obj, direction_obj,
     normalised here; zero = +z) until it separates; then lift, place and release it."""
     cc = ctx.config.component
     d = np.asarray(direction_obj, dtype=float)
+    if not np.all(np.isfinite(d)):      # goals are validated first; this guards direct callers
+        raise MotionError(f"pull direction {d.tolist()} is not finite")
     d = np.array([0.0, 0.0, 1.0]) if np.linalg.norm(d) < 1e-9 else d / np.linalg.norm(d)
     limit = float(pull_force_limit_n) if pull_force_limit_n else cc.default_pull_force_limit_n
     q, _, grip = yield from _grasp(ctx, q_start, target_obj, cc.approach_height_m, cc.grasp_force_n)
