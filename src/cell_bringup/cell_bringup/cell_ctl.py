@@ -1,47 +1,49 @@
 """cell-ctl: operator commands for a running cell, from a terminal.
 
-    cell-ctl stage N [--object NAME]   publish fixture_msgs/msg/StageRequest on /cell/stage
+    cell-ctl stage N [--object NAME] [--wait-s 10]   request a stage; wait for the sequencer's answer
 
-It publishes exactly what `ros2 topic pub --once /cell/stage fixture_msgs/msg/StageRequest
-"{object: screwdriver, stage: N}"` would on a real Jazzy install, but first waits until a
-subscriber (the stage sequencer) is matched, so the request is not published into the void.
+It publishes what `ros2 topic pub --once /cell/stage fixture_msgs/msg/StageRequest
+"{object: screwdriver, stage: N}"` would on a real Jazzy install, stamped, and waits for the
+sequencer's answer on /cell/stage_status (accepted or rejected, carrying that stamp), publishing
+the request again every second until the answer comes. Exit 0: accepted; 1: rejected (the reason
+is printed) or no answer within --wait-s.
 """
 from __future__ import annotations
 
 import argparse
 import sys
-import time
-
-STAGE_TOPIC = "/cell/stage"
+import threading
 
 
 def publish_stage(obj: str, stage: int, wait_s: float) -> int:
     import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from fixture_msgs.msg import StageRequest
+    from rclpy.executors import SingleThreadedExecutor
+
+    from .stage_request import StageRejected, StageRequester
 
     rclpy.init()
     node = rclpy.create_node("cell_ctl")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
     try:
-        pub = node.create_publisher(StageRequest, STAGE_TOPIC,
-                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        deadline = time.monotonic() + wait_s
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        if pub.get_subscription_count() == 0:
-            print(f"cell-ctl: no subscriber on {STAGE_TOPIC} after {wait_s:.1f} s "
-                  "(is the cell sequencer running?)", file=sys.stderr)
+        requester = StageRequester(node)
+        try:
+            requester.request(obj, stage, timeout_s=wait_s)
+        except StageRejected as exc:
+            print(f"cell-ctl: stage {stage} of {obj!r} rejected: {exc}", file=sys.stderr)
             return 1
-        msg = StageRequest(object=obj, stage=stage)
-        msg.header.stamp = node.get_clock().now().to_msg()
-        pub.publish(msg)
-        # keep the writer alive briefly so the reliable sample is acknowledged
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        print(f"cell-ctl: requested stage {stage} of {obj!r} on {STAGE_TOPIC}")
+        except TimeoutError as exc:
+            print(f"cell-ctl: {exc}", file=sys.stderr)
+            return 1
+        print(f"cell-ctl: stage {stage} of {obj!r} accepted; progress on /cell/stage_status")
         return 0
     finally:
+        # the spinning thread must have left rclpy before anything is destroyed, or the process
+        # ends in "terminate called without an active exception"
+        executor.shutdown(timeout_sec=5.0)
+        spinner.join(5.0)
         node.destroy_node()
         rclpy.try_shutdown()
 
@@ -54,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     stage.add_argument("stage", type=int, help="0-based stage index")
     stage.add_argument("--object", default="screwdriver", help="product name (default: screwdriver)")
     stage.add_argument("--wait-s", type=float, default=10.0,
-                       help="how long to wait for the sequencer to subscribe [s]")
+                       help="how long to wait for the sequencer's answer [s]")
     args = parser.parse_args(argv)
     if args.stage < 0:
         parser.error(f"stage must be >= 0, got {args.stage}")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import threading
 
+from builtin_interfaces.msg import Time
 from cell_common.futures import wait_for_future
 from cell_common.node_main import run_node
 from rclpy.action import ActionClient
@@ -26,14 +27,20 @@ from fixture_msgs.action import Grip, RunOperation
 from std_srvs.srv import Trigger
 from fixture_msgs.msg import StageRequest, StageStatus, TrialMarker
 from fixture_msgs.srv import Reposition
+from fixture_planner_node.errors import FixturePlannerError
 from fixture_planner_node.products.loader import load_product
 
 from .protocol import ProtocolConfig, stage_trials
+from .stage_request import same_stamp
 from .stage_runner import DEFAULT_ACTIVE_PHASES, OperationOutcome, StageRunner, directional_outcome
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class SequencerConfigError(ValueError):
+    """A parameter of the sequencer is out of range (the node ends with exit code 2)."""
 
 
 class CellSequencerNode(Node):
@@ -88,7 +95,7 @@ class CellSequencerNode(Node):
         self.reset_faults = self.create_client(Trigger, "fixture/reset_faults", callback_group=group)
         lease_rate = p["lease_rate_hz"].value
         if not 1.0 <= lease_rate <= 100.0:
-            raise ValueError(f"parameter lease_rate_hz: {lease_rate!r} is not in [1, 100] Hz")
+            raise SequencerConfigError(f"parameter lease_rate_hz: {lease_rate!r} is not in [1, 100] Hz")
         self.lease_pub = self.create_publisher(String, "iiwa/operation_lease",
                                                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         # always, not only while a goal is out: the bridge leases a goal only to a client whose
@@ -98,26 +105,49 @@ class CellSequencerNode(Node):
         self.runner = StageRunner(self, active_phases=p["active_phases"].value,
                                   stationary_s=p["stationary_s"].value)
         self._stage = 0
+        self._request: StageRequest | None = None      # the request of the stage last accepted
+        self._last_status: StageStatus | None = None
+        self._request_lock = threading.Lock()
+        self._stage_active = False                     # from acceptance to the final status
         self.get_logger().info(
             f"cell_sequencer: product={self.product.name} ({self.product.n_stages} stages), "
             f"protocol={self.protocol}, waiting for StageRequest on {self.resolve_topic_name('cell/stage')}")
 
     # --- StageRequest -> worker thread -------------------------------------------------------
     def on_stage(self, msg: StageRequest) -> None:
-        if msg.object and msg.object != self.product.name:
-            self.get_logger().error(f"stage request for {msg.object!r} ignored: this cell runs "
-                                    f"{self.product.name!r}")
-            return
-        try:
+        """Answer every request on cell/stage_status: accepted (then run) or rejected, with the
+        request's stamp. A repeated request (same stamp: the requester did not hear the answer)
+        is answered again, not run again."""
+        with self._request_lock:
+            stamped = msg.header.stamp.sec or msg.header.stamp.nanosec   # `ros2 topic pub` sends none
+            if stamped and self._request is not None and same_stamp(msg.header.stamp, self._request.header.stamp):
+                if self._last_status is not None:
+                    self.status_pub.publish(self._last_status)
+                return
+            reason = self._rejection(msg)
+            if reason:
+                self.get_logger().error(f"stage request {msg.stage} for {msg.object!r} rejected: {reason}")
+                self._publish_status(msg.stage, msg.header.stamp, StageStatus.STATE_REJECTED, 0, 0, 0, reason)
+                return
             trials = stage_trials(self.product, msg.stage, self.protocol)
-        except ValueError as exc:
-            self.get_logger().error(f"stage request rejected: {exc}")
-            return
-        if self.runner.busy.locked():
-            self.get_logger().error(f"stage {msg.stage} rejected: stage {self._stage} is still running")
-            return
-        self._stage = msg.stage
+            self._request = msg
+            self._stage = msg.stage
+            self._stage_active = True
+            self.status(StageStatus.STATE_ACCEPTED, 0, len(trials), 0,
+                        f"stage {msg.stage} accepted: {len(trials)} trials")
         threading.Thread(target=self._run, args=(msg.stage, trials), daemon=True).start()
+
+    def _rejection(self, msg: StageRequest) -> str:
+        """Why ``msg`` cannot run now, or ''."""
+        if msg.object and msg.object != self.product.name:
+            return f"this cell runs {self.product.name!r}, not {msg.object!r}"
+        try:
+            stage_trials(self.product, msg.stage, self.protocol)
+        except ValueError as exc:
+            return str(exc)
+        if self._stage_active:
+            return f"stage {self._stage} is still running"
+        return ""
 
     def _run(self, stage, trials):
         try:
@@ -125,6 +155,8 @@ class CellSequencerNode(Node):
             self.get_logger().info(f"stage {stage}: {done} trials, {failed} failed")
         except Exception as exc:  # already reported on cell/stage_status
             self.get_logger().error(f"stage {stage} aborted: {exc}")
+        finally:
+            self._stage_active = False
 
     # --- StageHooks ----------------------------------------------------------------------------
     def reposition(self, stage, trial, seed):
@@ -133,7 +165,7 @@ class CellSequencerNode(Node):
         req = Reposition.Request(stage=stage, noise_m=self.protocol.reposition_noise_m,
                                  noise_rad=self.protocol.reposition_noise_rad, seed=seed)
         result = wait_for_future(self.reposition_client.call_async(req), self.reposition_timeout_s,
-                                 "cell/reposition")
+                                 f"the cell/reposition answer for {trial.name} #{trial.trial}", log=self._note)
         if not result.success:
             raise RuntimeError(f"repositioning for {trial.name} #{trial.trial} failed: {result.message}")
         if self.regrip:
@@ -142,14 +174,28 @@ class CellSequencerNode(Node):
     def _regrip(self, trial):
         if not self.grip.wait_for_server(timeout_sec=10.0):
             raise RuntimeError("no fixture/grip action server")
-        handle = wait_for_future(self.grip.send_goal_async(Grip.Goal(grip=True)), 10.0, "grip goal")
-        result = wait_for_future(handle.get_result_async(), 30.0, "grip").result
+        handle = self._send_grip(trial)
+        result = wait_for_future(handle.get_result_async(), 30.0,
+                                 f"the fixture/grip result before {trial.name} #{trial.trial}", log=self._note).result
         if not result.success:
             raise RuntimeError(f"re-grip before {trial.name} #{trial.trial} failed: {result.message}")
         # here, not just before the goal: re-enabled drives settle within the stationary window
         remaining = self._clear_faults()
         if remaining:
             raise RuntimeError(f"fixture faults remain before {trial.name} #{trial.trial}: {remaining}")
+
+    def _send_grip(self, trial, attempts: int = 3, answer_s: float = 5.0):
+        """Send the re-grip goal; again when it is not answered. A fixture supervisor that was
+        killed and restarted still shows in the graph for a while (DDS's lease), and a goal sent
+        to it then is never answered; vacuum on is safe to ask for twice."""
+        for attempt in range(1, attempts + 1):
+            try:
+                return wait_for_future(self.grip.send_goal_async(Grip.Goal(grip=True)), answer_s,
+                                       f"the fixture/grip goal response before {trial.name} #{trial.trial}")
+            except TimeoutError as exc:
+                if attempt == attempts:
+                    raise TimeoutError(f"{exc} ({attempts} attempts)") from None
+                self.get_logger().warning(f"{exc}; sending the grip goal again ({attempt}/{attempts - 1})")
 
     def _clear_faults(self) -> str:
         """Clear the fixture faults whose cause is gone; the reason they remain, or ''. A fixture
@@ -174,11 +220,15 @@ class CellSequencerNode(Node):
             goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0, "goal response")
         if not handle.accepted:
             return OperationOutcome(False, "goal rejected by the arm")
-        response = wait_for_future(handle.get_result_async(), self.operation_timeout_s, "operation result")
+        response = wait_for_future(handle.get_result_async(), self.operation_timeout_s,
+                                   f"the /iiwa/run_operation result of {trial.name} #{trial.trial}", log=self._note)
         result = response.result
         if trial.kind == "directional":
             return directional_outcome(bool(result.success), result.failure_reason)
         return OperationOutcome(bool(result.success), result.failure_reason)
+
+    def _note(self, text: str) -> None:
+        self.get_logger().info(f"stage {self._stage}: {text}")
 
     def _renew_lease(self) -> None:
         if self.context.ok():
@@ -191,11 +241,16 @@ class CellSequencerNode(Node):
         self.trial_pub.publish(msg)
 
     def status(self, state, done, total, failed, message):
-        msg = StageStatus(object=self.product.name, stage=self._stage, state=state, trials_done=done,
-                          trials_total=total, trials_failed=failed, message=message)
+        stamp = self._request.header.stamp if self._request is not None else Time()
+        self._last_status = self._publish_status(self._stage, stamp, state, done, total, failed, message)
+        self.get_logger().info(f"[stage {self._stage}] {state} {done}/{total} ({failed} failed): {message}")
+
+    def _publish_status(self, stage, request_stamp, state, done, total, failed, message) -> StageStatus:
+        msg = StageStatus(object=self.product.name, stage=stage, state=state, trials_done=done,
+                          trials_total=total, trials_failed=failed, message=message, request_stamp=request_stamp)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.status_pub.publish(msg)
-        self.get_logger().info(f"[stage {self._stage}] {state} {done}/{total} ({failed} failed): {message}")
+        return msg
 
     def destroy_node(self):
         self.runner.cancel()
@@ -203,7 +258,9 @@ class CellSequencerNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(CellSequencerNode, args=args, errors={ValueError: (2, "cell_sequencer: invalid parameter")})
+    return run_node(CellSequencerNode, args=args,
+                    errors={SequencerConfigError: (2, "cell_sequencer: invalid parameter"),
+                            FixturePlannerError: (2, "cell_sequencer: invalid product")})
 
 
 if __name__ == "__main__":

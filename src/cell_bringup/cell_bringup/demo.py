@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import subprocess
 import sys
 import threading
@@ -54,7 +55,9 @@ class CellClient:
         from cell_common.executor import CellExecutor
         from std_srvs.srv import SetBool, Trigger
         from fixture_msgs.action import ApplyLayout, Grip
-        from fixture_msgs.msg import FixtureFault, FixtureLayout, StageRequest, StageStatus
+        from fixture_msgs.msg import FixtureFault, FixtureLayout
+
+        from .stage_request import StageRequester
 
         self.rclpy = rclpy
         rclpy.init()
@@ -66,21 +69,20 @@ class CellClient:
         self.support_log: list[dict] = []
         self._cond = threading.Condition()
         self.node.create_subscription(FixtureLayout, "fixture/layout", self._on_layout, latched)
-        self.node.create_subscription(StageStatus, "cell/stage_status", self._on_status, latched)
+        self.stages = StageRequester(self.node, on_status=self._on_status)
         self.node.create_subscription(String, "cell_twin/support", self._on_support, latched)
         self.fault = None
         self.node.create_subscription(FixtureFault, "fixture/fault", self._on_fault, latched)
-        self.stage_pub = self.node.create_publisher(
-            StageRequest, "cell/stage", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.reset_faults = self.node.create_client(Trigger, "fixture/reset_faults")
         self.arm_fixture_client = self.node.create_client(SetBool, "fixture/arm")
         self.apply = ActionClient(self.node, ApplyLayout, "fixture/apply_layout")
         self.grip = ActionClient(self.node, Grip, "fixture/grip")
-        self.ApplyLayout, self.Grip, self.StageRequest, self.Trigger = ApplyLayout, Grip, StageRequest, Trigger
+        self.ApplyLayout, self.Grip, self.Trigger = ApplyLayout, Grip, Trigger
         self.SetBool = SetBool
         self.executor = CellExecutor()
         self.executor.add_node(self.node)
-        threading.Thread(target=self.executor.spin, daemon=True).start()
+        self._spinner = threading.Thread(target=self.executor.spin, daemon=True)
+        self._spinner.start()
 
     def _on_layout(self, msg):
         with self._cond:
@@ -180,21 +182,15 @@ class CellClient:
         return result
 
     def run_stage(self, product: str, stage: int, timeout_s: float):
-        deadline = time.monotonic() + 30
-        while self.stage_pub.get_subscription_count() == 0:
-            if time.monotonic() > deadline:
-                raise TimeoutError("the cell sequencer does not subscribe to /cell/stage")
-            time.sleep(0.1)
-        msg = self.StageRequest(object=product, stage=stage)
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        self.stage_pub.publish(msg)
-        self.wait_for(lambda: self.status is not None and self.status.stage == stage
-                      and self.status.state in ("done", "failed") and self.status.header.stamp.sec
-                      >= msg.header.stamp.sec, timeout_s, f"stage {stage}")
-        return self.status
+        """What `cell-ctl stage N` does, then wait for the stage's end: the request is repeated
+        until the sequencer answers it; a rejection raises with its reason."""
+        request = self.stages.request(product, stage, timeout_s=60.0)
+        return self.stages.wait_finished(request, timeout_s, progress=log)
 
     def close(self):
-        self.executor.shutdown()
+        # the spinning thread leaves rclpy before anything is destroyed (else a C++ terminate)
+        self.executor.shutdown(timeout_sec=5.0)
+        self._spinner.join(5.0)
         self.node.destroy_node()
         self.rclpy.try_shutdown()
 
@@ -265,7 +261,30 @@ def write_report(out: Path, product: str, layout: dict, statuses: list, support_
     return path
 
 
+#: exit code of a demo stopped by SIGINT or SIGTERM (the shell's 128 + SIGINT)
+STOPPED_EXIT = 130
+
+
+def _stop_on_signal(signum, _frame):
+    # one stop: a second signal must not cut short the stopping of the nodes (which is bounded)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def main(argv=None) -> int:
+    """SIGINT and SIGTERM stop the demo the same way: every node is stopped (the fixture keeps
+    its vacuum, the recorder closes its bag) and the exit code is STOPPED_EXIT."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _stop_on_signal)
+    try:
+        return _run(argv)
+    except KeyboardInterrupt as exc:
+        log(f"stopped by {exc or 'SIGINT'}: every node stopped, the bag closed")
+        return STOPPED_EXIT
+
+
+def _run(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="cell-demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--product", default="screwdriver")
@@ -302,6 +321,8 @@ def main(argv=None) -> int:
         log("bringing up the cell (logs in " + str(out / "cell" / "logs") + ")")
         cell.start()
         client = CellClient()
+        for sig in (signal.SIGINT, signal.SIGTERM):    # rclpy.init installed its own handlers
+            signal.signal(sig, _stop_on_signal)
         client.wait_for(lambda: client.layout is not None, 60, "the planner's /fixture/layout")
         # balloon_hand_io publishes a cleared fault once its CANopen devices are connected
         client.fixture_ready(60.0)

@@ -66,8 +66,10 @@ class StageRunner:
         self._cancel.set()
 
     def run_stage(self, stage: int, trials: list[Trial], seed: int = 0) -> tuple[int, int]:
-        """Run ``trials``; returns (done, failed). A failed operation is reported and the stage goes
-        on with the next trial (the paper counts failures, e.g. screw-removal success rates)."""
+        """Run ``trials``; returns (done, failed). A failed operation, or a set-up (repositioning,
+        re-grip) that fails, is reported as that trial's failure with its reason and the stage goes
+        on with the next trial (the paper counts failures, e.g. screw-removal success rates; a
+        node that died and comes back lets the later trials run)."""
         if not self.busy.acquire(blocking=False):
             raise RuntimeError("a stage is already running")
         self._cancel.clear()
@@ -78,13 +80,18 @@ class StageRunner:
             for i, trial in enumerate(trials):
                 if self._cancel.is_set():
                     raise StageCancelled
+                outcome = None
                 if trial.reposition:
-                    self.hooks.reposition(stage, trial, seed * 100003 + i)
-                # the stationary window the analysis subtracts as offset
-                self._sleep(self.stationary_s)
-                if self._cancel.is_set():
-                    raise StageCancelled
-                outcome = self._run_marked(trial)
+                    try:
+                        self.hooks.reposition(stage, trial, seed * 100003 + i)
+                    except Exception as exc:  # noqa: BLE001 - this trial fails, the stage goes on
+                        outcome = OperationOutcome(False, f"set-up: {exc}")
+                if outcome is None:
+                    # the stationary window the analysis subtracts as offset
+                    self._sleep(self.stationary_s)
+                    if self._cancel.is_set():
+                        raise StageCancelled
+                    outcome = self._run_marked(trial)
                 done += 1
                 failed += 0 if outcome.success else 1
                 self.hooks.status("running", done, len(trials), failed,

@@ -30,3 +30,48 @@ def test_a_trial_without_the_fixture_supervisor_fails_naming_it(procs, ros_probe
     assert first_trial.trials_failed == 1
     assert "removal #0: failed" in first_trial.message
     assert "fixture supervisor is not running" in first_trial.message
+
+
+def test_every_request_is_answered_with_its_stamp(procs, ros_probe):
+    """Accepted or rejected with the reason, carrying the request's stamp; a repeated request
+    (same stamp) is answered again and not run twice."""
+    seq = procs.python("-m", "cell_bringup.cell_sequencer_node", "--ros-args", "-p", "quick:=true",
+                       "-p", "stationary_s:=0.05", "-p", "reposition_timeout_s:=1.0", name="sequencer")
+    seq.wait_for_line(r"waiting for StageRequest", timeout_s=60)
+    statuses = ros_probe.subscribe(StageStatus, "cell/stage_status",
+                                   QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                                              durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    pub = ros_probe.node.create_publisher(StageRequest, "cell/stage", RELIABLE)
+    deadline = time.monotonic() + 20
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+
+    def ask(obj, stage, sec):
+        msg = StageRequest(object=obj, stage=stage)
+        msg.header.stamp.sec = sec
+        pub.publish(msg)
+        end = time.monotonic() + 15
+        while time.monotonic() < end:
+            answers = [m for _, m in ros_probe.snapshot(statuses) if m.request_stamp.sec == sec]
+            if answers:
+                return answers
+            time.sleep(0.05)
+        raise AssertionError(f"no answer to stage {stage} request stamped {sec}")
+
+    assert ask("shaver", 0, 11)[0].state == "rejected"
+    assert "this cell runs 'screwdriver', not 'shaver'" in ask("shaver", 0, 11)[-1].message
+    bad = ask("screwdriver", 9, 12)[0]
+    assert bad.state == "rejected" and "9" in bad.message
+    first = ask("screwdriver", 3, 13)            # stage 3 of the quick protocol has no trial
+    assert first[0].state == "accepted"
+    end = time.monotonic() + 15
+    while time.monotonic() < end and not any(m.state == "done" and m.request_stamp.sec == 13
+                                             for _, m in ros_probe.snapshot(statuses)):
+        time.sleep(0.1)
+    time.sleep(0.5)
+    before = len([m for _, m in ros_probe.snapshot(statuses) if m.request_stamp.sec == 13])
+    again = ask("screwdriver", 3, 13)            # the same request again: answered, not run
+    time.sleep(1.0)
+    after = [m for _, m in ros_probe.snapshot(statuses) if m.request_stamp.sec == 13]
+    assert len(after) == before + 1 and after[-1].state == "done"
+    assert "accepted" not in [m.state for m in after[before:]] and again

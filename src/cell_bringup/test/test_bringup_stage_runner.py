@@ -32,6 +32,7 @@ class Recorder:
 
     def status(self, state, done, total, failed, message):
         self.events.append(("status", state, done, total, failed))
+        self.messages = getattr(self, "messages", []) + [message]
 
 
 def test_markers_open_on_first_active_phase_and_close_when_it_ends():
@@ -104,3 +105,23 @@ def test_a_directional_test_ends_by_losing_support_not_by_a_failing_fixture(succ
     outcome = directional_outcome(success, reason)
     assert outcome.success is counted_ok
     assert reason in outcome.reason
+
+
+def test_a_failed_set_up_fails_that_trial_only_and_the_stage_goes_on():
+    """A repositioning or re-grip that fails (a node died) is that trial's failure, named; the
+    next trials still run, so the cell continues once the node is back."""
+    hooks = Recorder(["press"])
+    calls = []
+
+    def reposition(stage, trial, seed):
+        calls.append(trial.trial)
+        if trial.trial == 1:
+            raise RuntimeError("no fixture/grip action server")
+    hooks.reposition = reposition
+    runner = StageRunner(hooks, sleep=lambda s: None)
+    trials = [_trial("dis-1", k, reposition=True) for k in range(3)]
+    assert runner.run_stage(1, trials) == (3, 1)
+    assert calls == [0, 1, 2]
+    assert [e for e in hooks.events if e[0] == "status"][-1] == ("status", "done", 3, 3, 1)
+    assert hooks.messages[2] == "dis-1 #1: failed: set-up: no fixture/grip action server"
+    assert [e[2] for e in hooks.events if e[0] == "mark" and e[3]] == [0, 2]   # trial 1 never loaded

@@ -1,0 +1,343 @@
+"""Fault-injection campaign on the simulated cell: what happens when something goes wrong.
+
+Each case brings the whole simulated cell up (every node its own process, `CellBringup`), arms
+the fixture, applies a quickly planned screwdriver layout, grips, runs the quick protocol's
+stage 0 (screw removal, tightening, the dis-1 pull, six directional tests) and injects one fault
+at a named moment. It prints one row per case: what was injected, what the cell did, and each
+failed trial with its named reason. Every wait is bounded; a case that hangs is reported as such.
+
+Cases (`--cases`, default all):
+- ``stray_vent``: during the dis-1 pull, a HandCommand RELEASE to every hand on /fixture/command.
+  Expected: refused, every hand still holds, the pull succeeds.
+- ``kill_fixture``: ``kill -9`` of balloon_hand_io during the first directional test. Expected:
+  the arm stops on ``fixture_state_timeout`` (the deadline plus at most one control cycle), the
+  trial fails with that reason; after a restart (and arming, apply, grip) the next stage runs.
+- ``kill_sequencer``: ``kill -9`` of cell_sequencer during a directional test. Expected: the
+  bridge stops the orphaned operation on ``client_lost``.
+- ``twin_restart``: after stage 0, the twin (every simulated device) is killed and restarted, as a
+  power cycle of the fixture and the tools. Expected: a grip is refused until the layout is
+  re-applied; after that, stage 1's pull (the Hand-E) works: the gripper client reconnected.
+- ``load``: the quick demo ``--runs`` times with two busy loops on the cores. Expected: zero
+  false ``bus_error``; every run completes its trials or fails them with named reasons.
+
+Run alone on the machine (it is a load test): tools/isolated .venv/bin/python
+benchmarks/fault_campaign.py [--cases stray_vent kill_fixture ...] [--runs 5] [--keep]
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from cell_common.futures import wait_for_future
+from fault_cases.common import Row
+
+ROOT = Path(__file__).resolve().parents[1]
+ROS_LOG = re.compile(r"\[(?:INFO|WARN|ERROR)\] \[(\d+\.\d+)\] \[[^\]]+\]: (.*)$")
+FAILED = re.compile(r"(\S+ #\d+): failed: (.*)$")
+
+
+def log_lines_after(path: Path, t0: float, pattern: str) -> list[tuple[float, str]]:
+    """ROS log lines of ``path`` stamped after ``t0`` (wall clock) whose text matches ``pattern``."""
+    out = []
+    for line in path.read_text(errors="replace").splitlines():
+        m = ROS_LOG.search(line)
+        if m and float(m.group(1)) >= t0 and re.search(pattern, m.group(2)):
+            out.append((float(m.group(1)), m.group(2)))
+    return out
+
+
+class Cell:
+    """One simulated cell with the operator's client (the demo's CellClient) and the extra
+    channels a fault needs: trial markers, the fixture's state, a stray command publisher."""
+
+    def __init__(self, run_dir: Path, layout_file: Path):
+        from cell_bringup.bringup import CellBringup
+        from cell_bringup.demo import CellClient
+        from fixture_msgs.msg import FixtureState, HandCommand, TrialMarker
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        self.bringup = CellBringup("screwdriver", run_dir, layout_file, "campaign",
+                                   bags_dir=run_dir / "bags", quick=True)
+        self.bringup.start()
+        self.client = CellClient()
+        node = self.client.node
+        self.HandCommand = HandCommand
+        self.markers: list = []
+        self.state = None
+        self._marker_event = threading.Condition()
+        node.create_subscription(TrialMarker, "cell/trial", self._on_marker,
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        node.create_subscription(FixtureState, "fixture/state", self._on_state,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.command_pub = node.create_publisher(HandCommand, "fixture/command", 10)
+        self.statuses: list = []
+
+    def _on_marker(self, msg) -> None:
+        with self._marker_event:
+            self.markers.append(msg)
+            self._marker_event.notify_all()
+
+    def _on_state(self, msg) -> None:
+        self.state = msg
+
+    def log(self, name: str) -> Path:
+        return self.bringup.run_dir / "logs" / f"{name}.log"
+
+    def set_up(self) -> None:
+        c = self.client
+        c.wait_for(lambda: c.layout is not None, 60, "the planner's /fixture/layout")
+        c.fixture_ready(60.0)
+        c.arm_fixture()
+        c.apply_layout()
+        c.grip_all()
+
+    def start_stage(self, stage: int):
+        """Run ``stage`` in a thread; returns the thread (its result lands in self.statuses)."""
+        def run():
+            try:
+                self.statuses.append(self.client.run_stage("screwdriver", stage, 300.0))
+            except Exception as exc:  # noqa: BLE001 - reported as the case's outcome
+                self.statuses.append(exc)
+        thread = threading.Thread(target=run, daemon=True)
+        thread.start()
+        return thread
+
+    def wait_marker(self, name: str, timeout_s: float = 120.0):
+        deadline = time.monotonic() + timeout_s
+        with self._marker_event:
+            while True:
+                hit = next((m for m in self.markers if m.name == name and m.active), None)
+                if hit is not None:
+                    return hit
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise TimeoutError(f"no active trial marker for {name} within {timeout_s:.0f} s")
+                self._marker_event.wait(min(remaining, 0.5))
+
+    def reset_faults(self) -> tuple[bool, str]:
+        c = self.client
+        if not c.reset_faults.wait_for_service(timeout_sec=10.0):
+            return False, "no fixture/reset_faults service"
+        reply = wait_for_future(c.reset_faults.call_async(c.Trigger.Request()), 30.0, "fixture/reset_faults")
+        return reply.success, reply.message
+
+    def release_holding(self) -> str:
+        """The explicit release of a held product (the fixture armed, the arm idle)."""
+        c = self.client
+        c.arm_fixture()
+        result = c._result(c.grip, c.Grip.Goal(grip=False, release_holding=True), 30.0, "fixture/grip release")
+        if not result.success:
+            raise RuntimeError(f"release refused: {result.message}")
+        return result.message
+
+    def holding(self) -> list[bool]:
+        return [h.holding for h in self.state.hands] if self.state is not None else []
+
+    def stage_failures(self) -> list[str]:
+        """The failed trials of every stage run so far, named, from the sequencer's log."""
+        return [m.group(1) + ": " + m.group(2) for _, text in log_lines_after(self.log("cell_sequencer"), 0, "failed")
+                for m in [FAILED.search(text)] if m]
+
+    def close(self) -> None:
+        try:
+            self.client.close()
+        finally:
+            self.bringup.stop()
+
+
+def case_stray_vent(cell: Cell) -> Row:
+    row = Row("stray_vent", "HandCommand RELEASE to hands 1-3 during the dis-1 pull")
+    thread = cell.start_stage(0)
+    cell.wait_marker("dis-1")
+    t0 = time.time()
+    for hand in (1, 2, 3):
+        cell.command_pub.publish(cell.HandCommand(hand_id=hand, valve=cell.HandCommand.VALVE_RELEASE))
+    time.sleep(1.0)
+    holding = cell.holding()
+    refused = log_lines_after(cell.log("balloon_hand_io"), t0 - 0.5, "refused")
+    thread.join(300)
+    dis1 = [f for f in cell.stage_failures() if f.startswith("dis-1")]
+    row.failures = cell.stage_failures()
+    row.ok = holding == [True, True, True] and len(refused) >= 3 and not dis1
+    row.outcome = (f"{len(refused)} command(s) refused; holding 1 s later {holding}; dis-1 "
+                   + ("ok" if not dis1 else f"failed ({dis1[0]})"))
+    return row
+
+
+def case_kill_fixture(cell: Cell) -> Row:
+    row = Row("kill_fixture", "kill -9 balloon_hand_io during directional x-p; restart")
+    thread = cell.start_stage(0)
+    cell.wait_marker("x-p")
+    time.sleep(0.3)
+    t_kill = time.time()
+    cell.bringup.kill("balloon_hand_io")
+    thread.join(300)
+    stops = log_lines_after(cell.log("iiwa_bridge"), t_kill, "motion stopped")
+    first = stops[0] if stops else None
+    cell.bringup.restart("balloon_hand_io")
+    time.sleep(1.0)
+    cell.client.fault = None
+    try:
+        # the devices kept their outputs: the new supervisor adopts the held product (vacuum on),
+        # so the layout is not applied again under it; re-asserting the grip is allowed
+        c = cell.client
+        c.fixture_ready(60.0)
+        c.arm_fixture()
+        c.grip_all()
+        cell.start_stage(1).join(300)
+        after = cell.statuses[-1]
+        resumed = getattr(after, "state", str(after))
+    except Exception as exc:  # noqa: BLE001
+        resumed = f"not resumed: {exc}"
+    row.failures = cell.stage_failures()
+    xp = [f for f in row.failures if f.startswith("x-p")]
+    row.ok = bool(first and "fixture_state_timeout" in first[1] and xp and resumed == "done")
+    row.outcome = ((f"arm stopped {first[0] - t_kill:.3f} s after the kill: {first[1][:90]}" if first
+                    else "arm never stopped") + f"; stage 1 after the restart: {resumed}")
+    return row
+
+
+def case_kill_sequencer(cell: Cell) -> Row:
+    row = Row("kill_sequencer", "kill -9 cell_sequencer during directional y-n")
+    cell.start_stage(0)
+    cell.wait_marker("y-n")
+    time.sleep(0.3)
+    t_kill = time.time()
+    cell.bringup.kill("cell_sequencer")
+    time.sleep(3.0)
+    stops = log_lines_after(cell.log("iiwa_bridge"), t_kill, "motion stopped|operation .* (succeeded|failed)")
+    first = stops[0] if stops else None
+    row.ok = bool(first and "client_lost" in first[1])
+    row.outcome = (f"operation ended {first[0] - t_kill:.3f} s after the kill: {first[1][:90]}" if first
+                   else "the operation ran on for 3 s")
+    return row
+
+
+def case_twin_restart(cell: Cell) -> Row:
+    """The operator's procedure after a power cycle of the fixture: the modules lost their homing
+    and the vacuum dropped, so the product is released explicitly (armed, arm idle), the drives
+    are homed by reset_faults, the layout is applied again, and the product gripped again."""
+    row = Row("twin_restart", "kill -9 cell_twin after stage 0 and restart it (power cycle)")
+    cell.start_stage(0).join(300)
+    cell.bringup.kill("cell_twin")
+    time.sleep(1.0)
+    cell.bringup.restart("cell_twin")
+    time.sleep(3.0)
+    c = cell.client
+    before = cell.reset_faults()
+    try:
+        released = cell.release_holding()
+        after_release = cell.reset_faults()
+        c.apply_layout()
+        c.grip_all()
+        cell.start_stage(1).join(300)
+        stage1 = cell.statuses[-1]
+        outcome = getattr(stage1, "state", str(stage1))
+        failed = getattr(stage1, "trials_failed", -1)
+    except Exception as exc:  # noqa: BLE001
+        released, after_release, outcome, failed = "", "", f"not resumed: {exc}", -1
+    row.failures = [f for f in cell.stage_failures() if f.startswith("dis-2")]
+    row.ok = (not before[0]) and outcome == "done" and failed == 0
+    row.outcome = (f"reset before the release: {before[1][:120]}; explicit release: {released}; reset after it: "
+                   f"{after_release[1][:60] if after_release else ''}; stage 1 (Hand-E pull) after apply + grip: "
+                   f"{outcome}, {failed} failed")
+    return row
+
+
+def _burn(stop) -> None:
+    while not stop.is_set():
+        pass
+
+
+def case_load(out: Path, runs: int) -> Row:
+    row = Row("load", f"quick demo x{runs} with two busy loops on the 2 cores")
+    stop = multiprocessing.Event()
+    burners = [multiprocessing.Process(target=_burn, args=(stop,), daemon=True) for _ in range(2)]
+    for b in burners:
+        b.start()
+    results = []
+    try:
+        for k in range(runs):
+            run_out = out / f"load_{k}"
+            try:
+                proc = subprocess.run([sys.executable, "-m", "cell_bringup.demo", "--quick", "--out", str(run_out),
+                                       "--bags-dir", str(run_out / "bags")], capture_output=True, text=True,
+                                      timeout=900, start_new_session=True)
+                rc, text = proc.returncode, proc.stdout + proc.stderr
+            except subprocess.TimeoutExpired as exc:
+                rc, text = "hang", (exc.stdout or b"").decode(errors="replace") if isinstance(exc.stdout, bytes) else str(exc.stdout or "")
+            logs = run_out / "cell" / "logs"
+            fixture_log = (logs / "balloon_hand_io.log").read_text(errors="replace") if (logs / "balloon_hand_io.log").exists() else ""
+            bus_errors = len(re.findall(r"fixture fault bus_error", fixture_log))
+            failed = [m.group(1) + ": " + m.group(2) for line in text.splitlines() for m in [FAILED.search(line)] if m]
+            results.append((rc, bus_errors, failed))
+            print(f"  load run {k}: exit {rc}, bus_error {bus_errors}, failed {failed}", flush=True)
+    finally:
+        stop.set()
+        for b in burners:
+            b.join(5)
+    row.failures = [f"run {k}: {f}" for k, (_, _, fs) in enumerate(results) for f in fs]
+    row.ok = all(bus == 0 and rc != "hang" for rc, bus, _ in results)
+    row.outcome = (f"exit codes {[r[0] for r in results]}; bus_error per run {[r[1] for r in results]}; "
+                   f"failed trials per run {[len(r[2]) for r in results]}")
+    return row
+
+
+CELL_CASES = {"stray_vent": case_stray_vent, "kill_fixture": case_kill_fixture,
+              "kill_sequencer": case_kill_sequencer, "twin_restart": case_twin_restart}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--cases", nargs="+", default=[*CELL_CASES, "load"], choices=[*CELL_CASES, "load"])
+    parser.add_argument("--runs", type=int, default=5, help="quick demo runs of the load case")
+    parser.add_argument("--keep", action="store_true", help="keep the run folders (node logs)")
+    args = parser.parse_args(argv)
+    out = Path(tempfile.mkdtemp(prefix="fault_campaign_"))
+    print(f"fault campaign in {out} (load average {os.getloadavg()[0]:.2f} at start)", flush=True)
+    rows = []
+    layout = None
+    for name in args.cases:
+        t0 = time.monotonic()
+        if name == "load":
+            row = case_load(out, args.runs)
+        else:
+            if layout is None:
+                from cell_bringup.demo import plan_layout
+                plan_layout("screwdriver", out, quick=True, seed=0)
+                layout = out / "layout.json"
+            cell = None
+            try:
+                cell = Cell(out / name, layout)
+                cell.set_up()
+                row = CELL_CASES[name](cell)
+            except Exception as exc:  # noqa: BLE001 - a case that breaks is a finding, not a crash
+                row = Row(name, "see the case", f"case broke: {type(exc).__name__}: {exc}")
+            finally:
+                if cell is not None:
+                    cell.close()
+        print(f"== {row.case}: {'PASS' if row.ok else 'FAIL'} in {time.monotonic() - t0:.0f} s\n"
+              f"   injected: {row.injected}\n   outcome: {row.outcome}", flush=True)
+        for f in row.failures:
+            print(f"   failed trial: {f}", flush=True)
+        rows.append(row)
+    print("\n| case | injected | outcome | failed trials (named) | verdict |\n|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r.case} | {r.injected} | {r.outcome} | {'; '.join(r.failures) or 'none'} | "
+              f"{'pass' if r.ok else 'FAIL'} |")
+    if not args.keep:
+        shutil.rmtree(out, ignore_errors=True)
+    return 0 if all(r.ok for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
