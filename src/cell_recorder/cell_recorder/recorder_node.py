@@ -37,7 +37,6 @@ from rclpy.node import Node
 from cell_recorder.errors import CellRecorderError, ConfigError
 from cell_recorder.mcap_bag import BagWriter
 from cell_recorder.ros_types import message_class, qos_spec, subscription_qos
-from cell_recorder.stop_signals import StopSignals
 
 DEFAULT_TOPICS = ["ft_sensor/wrench", "cell/trial", "cell/stage", "fixture/layout",
                   "fixture/state", "fixture/fault", "joint_states", "/diagnostics"]
@@ -172,17 +171,9 @@ class RecorderNode(Node):
 
 def main(args: Optional[List[str]] = None) -> int:
     # SIGINT and SIGTERM both stop the spin without raising inside a callback (a write or a
-    # flush half done), and a second signal cannot interrupt the bag's close (stop_signals.py)
-    signals = StopSignals().install()
-
-    def make_node() -> RecorderNode:
-        signals.arm()           # rclpy.init has installed its handler, which chains to ours
-        return RecorderNode()
-
-    try:
-        return run_node(make_node, args=args, single_threaded=True, errors={ConfigError: (2, "recorder")})
-    finally:
-        signals.ignore_further()
+    # flush half done), and a second signal cannot interrupt the bag's close
+    # (cell_common.stop_signals)
+    return run_node(RecorderNode, args=args, single_threaded=True, errors={ConfigError: (2, "recorder")})
 
 
 if __name__ == "__main__":

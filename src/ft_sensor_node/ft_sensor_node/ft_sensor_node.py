@@ -41,7 +41,6 @@ from ft_sensor_node.plausibility import DEFAULT_MAX_FORCE_RATE_N_S, DEFAULT_MAX_
 from ft_sensor_node.sensor_loop import (DEFAULT_CONTINUOUS_RATE_HZ, DEFAULT_MAX_SAMPLE_AGE_S,
                                         MAX_RATE_HZ, SensorLoop)
 from ft_sensor_node.sim.dynpick_emulator import DynPickEmulator
-from ft_sensor_node.stop_signals import StopSignals
 from ft_sensor_node.tare import SoftwareTare
 
 STOP_JOIN_S = 5.0   # longest wait for the reader thread at shutdown (a connect takes < 1 s)
@@ -391,17 +390,8 @@ class FtSensorNode(Node):
 
 def main(args: Optional[List[str]] = None) -> int:
     # SIGINT and SIGTERM stop the node the same way; a second one during the shutdown is
-    # ignored (stop_signals.py): exit code 0, no traceback
-    signals = StopSignals().install()
-
-    def make_node() -> FtSensorNode:
-        signals.arm()           # rclpy.init has installed its handler, which chains to ours
-        return FtSensorNode()
-
-    try:
-        return run_node(make_node, args=args, num_threads=2, errors={ConfigError: (2, "ft_sensor")})
-    finally:
-        signals.ignore_further()
+    # ignored (cell_common.stop_signals): exit code 0, no traceback
+    return run_node(FtSensorNode, args=args, num_threads=2, errors={ConfigError: (2, "ft_sensor")})
 
 
 if __name__ == "__main__":

@@ -4,12 +4,13 @@ Why: rclpy's own handler (installed by ``rclpy.init``) shuts the context down an
 handler that was there before it. Python's default for SIGINT raises ``KeyboardInterrupt`` in
 the main thread wherever it happens to be, so a second signal during the shutdown (SIGTERM, then
 Ctrl-C, or a supervisor's SIGINT-then-SIGTERM) interrupted ``destroy_node`` half-way: a
-traceback, exit code -2, the reader thread still running and the node half destroyed. A thread
+traceback, exit code -2, a reader thread still running, a bag without its summary. A thread
 still inside rclpy when the interpreter finalises is ended by ``pthread_exit`` inside a C++
 frame, and that is the ``terminate called without an active exception`` abort.
 
-:class:`StopSignals` is installed before ``rclpy.init`` so rclpy chains to it: until the node
-is being built (``arm()``) a signal raises ``KeyboardInterrupt`` (start-up, nothing to protect);
+:func:`cell_common.node_main.run_node` installs :class:`StopSignals` before ``rclpy.init`` so
+rclpy chains to it: until the node is being built (``arm()``) a signal raises
+``KeyboardInterrupt`` (start-up, nothing to protect);
 after that it only counts, since rclpy has already turned it into a context shutdown and the
 executor's spin returns by itself. :meth:`ignore_further` at the end of ``main``: the
 interpreter's finalisation resets Python-level handlers to the default action, and the DDS

@@ -1,0 +1,49 @@
+"""run_node: one way to stop for every node: SIGINT and SIGTERM alike, at any moment, exit 0."""
+import signal
+import textwrap
+import time
+
+import pytest
+
+NODE = textwrap.dedent('''
+    import sys, time
+    from rclpy.node import Node
+    from cell_common.node_main import run_node
+
+    class Slow(Node):
+        def __init__(self):
+            super().__init__("slow_start")
+            print("BUILDING", flush=True)
+            time.sleep(float(sys.argv[1]))          # a long start-up (a product loaded, a model built)
+            self.pub = self.create_publisher(__import__("std_msgs.msg").msg.String, "x", 1)
+            self.create_timer(0.05, lambda: None)
+            print("SPINNING", flush=True)
+
+        def destroy_node(self):
+            time.sleep(0.3)                         # a bag's close, a reader thread's join
+            print("DESTROYED", flush=True)
+            return super().destroy_node()
+
+    sys.exit(run_node(Slow))
+''')
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("when", ["start-up", "spinning"])
+def test_a_stop_signal_exits_0_without_a_traceback(procs, sig, when):
+    node = procs.python("-c", NODE, "1.5" if when == "start-up" else "0", name="node")
+    node.wait_for_line("BUILDING" if when == "start-up" else "SPINNING", timeout_s=30)
+    time.sleep(0.2)
+    node.popen.send_signal(sig)
+    assert node.popen.wait(20) == 0, node.output
+    assert "Traceback" not in node.output and "terminate called" not in node.output
+
+
+def test_a_second_signal_does_not_cut_the_shutdown_short(procs):
+    node = procs.python("-c", NODE, "0", name="node")
+    node.wait_for_line("SPINNING", timeout_s=30)
+    node.popen.send_signal(signal.SIGTERM)
+    time.sleep(0.1)
+    node.popen.send_signal(signal.SIGINT)                       # while destroy_node runs
+    assert node.popen.wait(20) == 0, node.output
+    assert "DESTROYED" in node.output and "Traceback" not in node.output
