@@ -1,27 +1,32 @@
 """Fault-injection campaign on the simulated cell: what happens when something goes wrong.
 
-Each case brings the whole simulated cell up (every node its own process, `CellBringup`), arms
-the fixture, applies a quickly planned screwdriver layout, grips, runs the quick protocol's
-stage 0 (screw removal, tightening, the dis-1 pull, six directional tests) and injects one fault
-at a named moment. It prints one row per case: what was injected, what the cell did, and each
-failed trial with its named reason. Every wait is bounded; a case that hangs is reported as such.
+The whole-cell cases bring the simulated cell up (every node its own process, `CellBringup`), arm
+the fixture, apply a quickly planned screwdriver layout, grip, run the quick protocol's stage 0
+(screw removal, tightening, the dis-1 pull, six directional tests) and inject one fault at a
+named moment. Every case prints one row: what was injected, what the cell did, each failed trial
+with its named reason, and whether the expected behaviour held. Every wait is bounded; a case
+that hangs or breaks is reported as such.
 
 Cases (`--cases`, default all):
+- ``dynpick_faults``, ``can_node_silent``, ``recorder_kill`` (fault_cases/serial.py, can_bus.py,
+  recorder.py): serial garbage, a stall then burst, corrupt counts, unplug and replug of the
+  DynPick (no wrong or stale sample published); one CAN node falling silent (heartbeat_lost,
+  vacuum kept); kill -9 of the recorder, then `cell-bag recover` (loss <= flush_period_s).
 - ``stray_vent``: during the dis-1 pull, a HandCommand RELEASE to every hand on /fixture/command.
   Expected: refused, every hand still holds, the pull succeeds.
-- ``kill_fixture``: ``kill -9`` of balloon_hand_io during the first directional test. Expected:
-  the arm stops on ``fixture_state_timeout`` (the deadline plus at most one control cycle), the
-  trial fails with that reason; after a restart (and arming, apply, grip) the next stage runs.
-- ``kill_sequencer``: ``kill -9`` of cell_sequencer during a directional test. Expected: the
-  bridge stops the orphaned operation on ``client_lost``.
-- ``twin_restart``: after stage 0, the twin (every simulated device) is killed and restarted, as a
-  power cycle of the fixture and the tools. Expected: a grip is refused until the layout is
-  re-applied; after that, stage 1's pull (the Hand-E) works: the gripper client reconnected.
+- ``kill_<node>`` for balloon_hand_io, ft_sensor, cell_sequencer, iiwa_bridge, recorder, planner:
+  ``kill -9`` of the node during the directional test x-p, then a restart. Expected: the arm
+  stops for the named reason (fixture_state_timeout, ft_timeout, client_lost), the object stays
+  held, the trial under way fails with a named reason, and stage 1 then runs with no failure.
+- ``twin_restart``: after stage 0 the twin (every simulated device) is killed and restarted: a
+  power cycle of the fixture and the tools. Expected: the fixture refuses to clear its faults
+  (homing would move a module under the held product) until the product is released explicitly;
+  then reset, apply, grip, and stage 1's pull (the Hand-E, reconnected) runs with no failure.
 - ``load``: the quick demo ``--runs`` times with two busy loops on the cores. Expected: zero
-  false ``bus_error``; every run completes its trials or fails them with named reasons.
+  false ``bus_error``, no hang; every run completes its trials or fails them with named reasons.
 
 Run alone on the machine (it is a load test): tools/isolated .venv/bin/python
-benchmarks/fault_campaign.py [--cases stray_vent kill_fixture ...] [--runs 5] [--keep]
+benchmarks/fault_campaign.py [--cases stray_vent kill_ft_sensor ...] [--runs 5] [--keep]
 """
 from __future__ import annotations
 
@@ -38,6 +43,7 @@ import time
 from pathlib import Path
 
 from cell_common.futures import wait_for_future
+from fault_cases import can_bus, recorder, serial
 from fault_cases.common import Row
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -173,52 +179,65 @@ def case_stray_vent(cell: Cell) -> Row:
     return row
 
 
-def case_kill_fixture(cell: Cell) -> Row:
-    row = Row("kill_fixture", "kill -9 balloon_hand_io during directional x-p; restart")
+#: what each node's death must cause: the bridge's stop reason (None: no operation is stopped),
+#: and whether a trial may fail (the one under way when the node died)
+KILL_EXPECT = {
+    "balloon_hand_io": ("fixture_state_timeout", True),   # the arm stops on the fixture's silence
+    "ft_sensor": ("ft_timeout", True),                     # ... on the F/T silence
+    "cell_sequencer": ("client_lost", False),              # the orphaned operation is stopped
+    "iiwa_bridge": (None, True),                           # the arm dies with it; the trial fails named
+    "recorder": (None, False),                             # nothing stops; the bag up to the kill stays
+    "planner": (None, False),                              # nothing stops; the layout is latched again
+}
+
+
+def case_kill(cell: Cell, name: str) -> Row:
+    """kill -9 of ``name`` during the directional test x-p, then a restart; stage 1 must then run."""
+    stop_reason, may_fail = KILL_EXPECT[name]
+    row = Row(f"kill_{name}", f"kill -9 {name} during directional x-p; restart; stage 1")
+    seq_lines_before = len(cell.stage_failures())
     thread = cell.start_stage(0)
     cell.wait_marker("x-p")
     time.sleep(0.3)
     t_kill = time.time()
-    cell.bringup.kill("balloon_hand_io")
-    thread.join(300)
-    stops = log_lines_after(cell.log("iiwa_bridge"), t_kill, "motion stopped")
-    first = stops[0] if stops else None
-    cell.bringup.restart("balloon_hand_io")
+    cell.bringup.kill(name)
     time.sleep(1.0)
-    cell.client.fault = None
+    holding = cell.holding() if name != "balloon_hand_io" else "(its state is what died)"
+    if name == "recorder":                          # a new bag: the killed one is salvaged offline
+        cell.bringup.restart(name, params={"bag_name": "campaign_after_kill"})
+    elif name != "cell_sequencer":                  # the sequencer's stage is lost with it
+        cell.bringup.restart(name)
+    ended = log_lines_after(cell.log("iiwa_bridge"), t_kill, r"motion stopped|operation \S+ (succeeded|failed)")
+    first = ended[0] if ended else None
+    if name == "cell_sequencer":
+        time.sleep(2.0)
+        cell.bringup.restart(name)
+    thread.join(300)
+    c = cell.client
     try:
-        # the devices kept their outputs: the new supervisor adopts the held product (vacuum on),
-        # so the layout is not applied again under it; re-asserting the grip is allowed
-        c = cell.client
-        c.fixture_ready(60.0)
-        c.arm_fixture()
-        c.grip_all()
+        if name == "balloon_hand_io":
+            # the devices kept their outputs: the new supervisor adopts the held product (vacuum
+            # on), so the layout is not applied again under it; re-asserting the grip is allowed
+            c.fault = None
+            c.fixture_ready(60.0)
+            c.arm_fixture()
+            c.grip_all()
         cell.start_stage(1).join(300)
         after = cell.statuses[-1]
         resumed = getattr(after, "state", str(after))
+        resumed_failed = getattr(after, "trials_failed", -1)
     except Exception as exc:  # noqa: BLE001
-        resumed = f"not resumed: {exc}"
-    row.failures = cell.stage_failures()
-    xp = [f for f in row.failures if f.startswith("x-p")]
-    row.ok = bool(first and "fixture_state_timeout" in first[1] and xp and resumed == "done")
-    row.outcome = ((f"arm stopped {first[0] - t_kill:.3f} s after the kill: {first[1][:90]}" if first
-                    else "arm never stopped") + f"; stage 1 after the restart: {resumed}")
-    return row
-
-
-def case_kill_sequencer(cell: Cell) -> Row:
-    row = Row("kill_sequencer", "kill -9 cell_sequencer during directional y-n")
-    cell.start_stage(0)
-    cell.wait_marker("y-n")
-    time.sleep(0.3)
-    t_kill = time.time()
-    cell.bringup.kill("cell_sequencer")
-    time.sleep(3.0)
-    stops = log_lines_after(cell.log("iiwa_bridge"), t_kill, "motion stopped|operation .* (succeeded|failed)")
-    first = stops[0] if stops else None
-    row.ok = bool(first and "client_lost" in first[1])
-    row.outcome = (f"operation ended {first[0] - t_kill:.3f} s after the kill: {first[1][:90]}" if first
-                   else "the operation ran on for 3 s")
+        resumed, resumed_failed = f"not resumed: {exc}", -1
+    row.failures = cell.stage_failures()[seq_lines_before:]
+    stage0_failed = [f for f in row.failures if not f.startswith("dis-2")]
+    named = all(": " in f and f.split(": ", 1)[1].strip() for f in stage0_failed)
+    stopped_right = (first is not None and stop_reason in first[1]) if stop_reason else True
+    row.ok = (stopped_right and named and (may_fail or not stage0_failed)
+              and resumed == "done" and resumed_failed == 0
+              and (holding == [True, True, True] or name == "balloon_hand_io"))
+    how = (f"operation ended {first[0] - t_kill:.3f} s after the kill: {first[1][:80]}" if first
+           else "no operation was stopped by the bridge")
+    row.outcome = f"{how}; holding 1 s after: {holding}; stage 1 after the restart: {resumed}, {resumed_failed} failed"
     return row
 
 
@@ -292,13 +311,17 @@ def case_load(out: Path, runs: int) -> Row:
     return row
 
 
-CELL_CASES = {"stray_vent": case_stray_vent, "kill_fixture": case_kill_fixture,
-              "kill_sequencer": case_kill_sequencer, "twin_restart": case_twin_restart}
+CELL_CASES = {"stray_vent": case_stray_vent,
+              **{f"kill_{name}": (lambda cell, name=name: case_kill(cell, name)) for name in KILL_EXPECT},
+              "twin_restart": case_twin_restart}
+#: cases that start only what they need (no whole cell): fn(out_dir) -> Row
+STANDALONE_CASES = {**serial.CASES, **can_bus.CASES, **recorder.CASES}
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--cases", nargs="+", default=[*CELL_CASES, "load"], choices=[*CELL_CASES, "load"])
+    every = [*STANDALONE_CASES, *CELL_CASES, "load"]
+    parser.add_argument("--cases", nargs="+", default=every, choices=every)
     parser.add_argument("--runs", type=int, default=5, help="quick demo runs of the load case")
     parser.add_argument("--keep", action="store_true", help="keep the run folders (node logs)")
     args = parser.parse_args(argv)
@@ -310,6 +333,11 @@ def main(argv=None) -> int:
         t0 = time.monotonic()
         if name == "load":
             row = case_load(out, args.runs)
+        elif name in STANDALONE_CASES:
+            try:
+                row = STANDALONE_CASES[name](out / name)
+            except Exception as exc:  # noqa: BLE001 - a case that breaks is a finding, not a crash
+                row = Row(name, "see the case", f"case broke: {type(exc).__name__}: {exc}")
         else:
             if layout is None:
                 from cell_bringup.demo import plan_layout

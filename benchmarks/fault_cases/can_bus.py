@@ -10,54 +10,23 @@ fault raised for another node, and whether ``reset_faults`` clears it after ``he
 """
 from __future__ import annotations
 
-import os
-import re
-import signal
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
 
-from fault_cases.common import Row
+from fault_cases.common import Row, end, start, wait
 
 SILENT_NODE, SILENT_HAND = 12, 2
 BIN = Path(sys.executable).parent
 
 
-def _start(cmd: list[str], lines: list) -> subprocess.Popen:
-    proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, stdin=subprocess.DEVNULL, start_new_session=True)
 
-    def pump():
-        for raw in proc.stdout:
-            lines.append(raw.rstrip("\n"))
-    threading.Thread(target=pump, daemon=True).start()
-    return proc
-
-
-def _end(proc: subprocess.Popen) -> None:
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        if proc.poll() is not None:
-            return
-        try:
-            os.killpg(proc.pid, sig)
-            proc.wait(5)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            continue
-
-
-def _wait(cond, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return False
 
 
 def _done(future, timeout_s: float):
-    if not _wait(future.done, timeout_s):
+    if not wait(future.done, timeout_s):
         raise TimeoutError("no answer")
     return future.result()
 
@@ -86,7 +55,7 @@ def can_node_silent(out: Path) -> Row:
     out.mkdir(parents=True, exist_ok=True)
     sim_lines: list = []
     node_lines: list = []
-    sim = _start([BIN / "balloon-hand-sim"], sim_lines)
+    sim = start([BIN / "balloon-hand-sim"], sim_lines)
     node_proc = None
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
@@ -116,12 +85,12 @@ def can_node_silent(out: Path) -> Row:
         return _done(handle.get_result_async(), timeout_s).result
 
     try:
-        if not _wait(lambda: any("balloon-hand-sim ready" in l for l in list(sim_lines)), 30):
+        if not wait(lambda: any("balloon-hand-sim ready" in l for l in list(sim_lines)), 30):
             row.outcome = "simulator not ready: " + " | ".join(sim_lines[-3:])
             return row
-        node_proc = _start([sys.executable, "-m", "balloon_hand_io.balloon_hand_io_node", "--ros-args",
+        node_proc = start([sys.executable, "-m", "balloon_hand_io.balloon_hand_io_node", "--ros-args",
                             "-p", "simulate:=false", "-p", "can_interface:=udp_multicast"], node_lines)
-        if not _wait(lambda: any("balloon_hand_io ready" in l for l in list(node_lines)), 40):
+        if not wait(lambda: any("balloon_hand_io ready" in l for l in list(node_lines)), 40):
             row.outcome = "node not ready: " + " | ".join(node_lines[-3:])
             return row
         assert arm.wait_for_service(timeout_sec=10.0)
@@ -139,12 +108,12 @@ def can_node_silent(out: Path) -> Row:
         if not all(r.holding):
             row.outcome = f"grip failed: {r.message}"
             return row
-        _wait(lambda: state[0] is not None and all(h.holding for h in state[0].hands), 3)
+        wait(lambda: state[0] is not None and all(h.holding for h in state[0].hands), 3)
         n0 = len(faults)
         t_inject = time.time_ns()
         _inject("heartbeat", str(SILENT_NODE), "off")
         t_injected = time.time_ns()
-        hit = _wait(lambda: any(m.active and m.code == FixtureFault.CODE_HEARTBEAT_LOST
+        hit = wait(lambda: any(m.active and m.code == FixtureFault.CODE_HEARTBEAT_LOST
                                 for _, m in faults[n0:]), 5.0)
         latch = next(((t, m) for t, m in faults[n0:] if m.active and m.code == FixtureFault.CODE_HEARTBEAT_LOST), None)
         time.sleep(1.0)
@@ -158,13 +127,13 @@ def can_node_silent(out: Path) -> Row:
         time.sleep(0.6)
         n1 = len(faults)
         res = _done(reset.call_async(Trigger.Request()), 10)
-        cleared = _wait(lambda: any(not m.active and m.code == FixtureFault.CODE_NONE for _, m in faults[n1:]), 3.0)
+        cleared = wait(lambda: any(not m.active and m.code == FixtureFault.CODE_NONE for _, m in faults[n1:]), 3.0)
         st2 = state[0]
         still_holding = [h.holding for h in st2.hands] if st2 else []
     finally:
         if node_proc is not None:
-            _end(node_proc)
-        _end(sim)
+            end(node_proc)
+        end(sim)
         executor.shutdown(timeout_sec=2.0)
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)

@@ -17,44 +17,12 @@ import threading
 import time
 from pathlib import Path
 
-from fault_cases.common import Row
+from fault_cases.common import Row, end, start, wait_line
 
 FLUSH_PERIOD_S = 0.5
 RATE_HZ = 50.0
 RUN_S = 3.0
 
-
-def _wait_line(proc_lines: list, pattern: str, timeout_s: float) -> bool:
-    import re
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if any(re.search(pattern, line) for line in list(proc_lines)):
-            return True
-        time.sleep(0.05)
-    return False
-
-
-def _start(cmd: list[str], lines: list) -> subprocess.Popen:
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
-
-    def pump():
-        for raw in proc.stdout:
-            lines.append(raw.rstrip("\n"))
-    threading.Thread(target=pump, daemon=True).start()
-    return proc
-
-
-def _end(proc: subprocess.Popen) -> None:
-    """SIGINT, then SIGKILL, to the process group of a process this case started."""
-    for sig in (signal.SIGINT, signal.SIGKILL):
-        if proc.poll() is not None:
-            return
-        try:
-            os.killpg(proc.pid, sig)
-            proc.wait(5)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            continue
 
 
 def recorder_kill(out: Path) -> Row:
@@ -70,7 +38,7 @@ def recorder_kill(out: Path) -> Row:
     out.mkdir(parents=True, exist_ok=True)
     bag = out / "killed"
     lines: list = []
-    rec = _start([sys.executable, "-m", "cell_recorder.recorder_node", "--ros-args",
+    rec = start([sys.executable, "-m", "cell_recorder.recorder_node", "--ros-args",
                   "-p", f"output_dir:={out}", "-p", "bag_name:=killed",
                   "-p", "topics:=[ft_sensor/wrench]", "-p", f"flush_period_s:={FLUSH_PERIOD_S}",
                   "-p", "discovery_period_s:=0.1"], lines)
@@ -85,7 +53,7 @@ def recorder_kill(out: Path) -> Row:
     try:
         pub = node.create_publisher(WrenchStamped, "ft_sensor/wrench",
                                     QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        if not _wait_line(lines, r"recording /ft_sensor/wrench", 30):
+        if not wait_line(lines, r"recording /ft_sensor/wrench", 30):
             row.outcome = "the recorder never subscribed the wrench: " + " | ".join(lines[-3:])
             return row
         period = 1.0 / RATE_HZ
@@ -104,7 +72,7 @@ def recorder_kill(out: Path) -> Row:
         t_kill = time.time_ns()
         rec.wait(5)
     finally:
-        _end(rec)
+        end(rec)
         executor.shutdown(timeout_sec=2.0)
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)

@@ -14,16 +14,13 @@ sample, nothing published while unplugged, and the node reconnects within 5 s.
 """
 from __future__ import annotations
 
-import os
 import re
-import signal
-import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
 
-from fault_cases.common import Row
+from fault_cases.common import Row, end, start, wait
 
 SENS = (24.9, 24.6, 24.5, 1664.7, 1639.7, 1638.0)
 F0, SLOPE = -150.0, 20.0          # N, N/s: 15 s of ramp within the 14-bit count range
@@ -34,40 +31,11 @@ HONEST_TOL_S = 0.005              # stamp may be at most this much later than th
 CONST_TOL = 0.1                   # N / N·m on the axes that are 0
 
 
-def _start(cmd: list[str], lines: list) -> subprocess.Popen:
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
-
-    def pump():
-        for raw in proc.stdout:
-            lines.append(raw.rstrip("\n"))
-    threading.Thread(target=pump, daemon=True).start()
-    return proc
-
-
-def _end(proc: subprocess.Popen) -> int | None:
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        if proc.poll() is not None:
-            break
-        try:
-            os.killpg(proc.pid, sig)
-            proc.wait(5)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            continue
-    return proc.poll()
 
 
 def _count(lines: list, pattern: str) -> int:
     return sum(1 for line in list(lines) if re.search(pattern, line))
 
-
-def _wait(cond, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def dynpick_faults(out: Path) -> Row:
@@ -105,7 +73,7 @@ def dynpick_faults(out: Path) -> Row:
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()
     lines: list = []
-    proc = _start([sys.executable, "-m", "ft_sensor_node.ft_sensor_node", "--ros-args",
+    proc = start([sys.executable, "-m", "ft_sensor_node.ft_sensor_node", "--ros-args",
                    "-p", f"port:={emu.port_path}", "-p", f"rate_hz:={RATE_HZ}",
                    "-p", "reconnect_period_s:=0.2", "-p", f"max_sample_age_s:={MAX_AGE_S}"], lines)
     windows: list[tuple[str, int, int]] = []      # (name, start ns, end ns) by receipt time
@@ -114,7 +82,7 @@ def dynpick_faults(out: Path) -> Row:
     rc = None
     try:
         n = lambda: len(got)  # noqa: E731
-        if not _wait(lambda: _count(lines, "DynPick connected on") >= 1, 30) or not _wait(lambda: n() >= 50, 10):
+        if not wait(lambda: _count(lines, "DynPick connected on") >= 1, 30) or not wait(lambda: n() >= 50, 10):
             row.outcome = "the node never streamed: " + " | ".join(lines[-3:])
             return row
 
@@ -143,7 +111,7 @@ def dynpick_faults(out: Path) -> Row:
 
         def unplug():
             emu.disconnect()
-            _wait(lambda: _count(lines, "disconnected") >= 1, 3)
+            wait(lambda: _count(lines, "disconnected") >= 1, 3)
         t_unplug = time.time_ns()
         window("unplug", unplug, 1.0)
         with lock:
@@ -152,13 +120,13 @@ def dynpick_faults(out: Path) -> Row:
         t_re = time.monotonic()
         t_re_ns = time.time_ns()
         emu.reconnect()
-        if _wait(lambda: any(r > t_re_ns for r, _, _ in list(got)), 5.0):
+        if wait(lambda: any(r > t_re_ns for r, _, _ in list(got)), 5.0):
             first = min(r for r, _, _ in list(got) if r > t_re_ns)
             reconnect_s = (first - t_re_ns) / 1e9
         time.sleep(max(0.0, 1.0 - (time.monotonic() - t_re)))
         windows.append(("replug", t_re_ns, time.time_ns()))
     finally:
-        rc = _end(proc)
+        rc = end(proc)
         emu.stop()
         executor.shutdown(timeout_sec=2.0)
         node.destroy_node()

@@ -108,12 +108,14 @@ class CellBringup:
             devices = [self.run_dir / "dev" / "dynpick", self.run_dir / "dev" / "hande"]
             self._wait_for_paths(devices, wait_for_devices_s, proc)
 
-    def restart(self, name: str, wait_for_devices_s: float = 30.0) -> None:
+    def restart(self, name: str, wait_for_devices_s: float = 30.0, params: dict | None = None) -> None:
         """Start the process ``name`` again after it ended (killed, crashed, or stop(name)), with
-        the same command line; its log is appended to."""
+        the same command line, ``params`` overriding its parameters; its log is appended to."""
         proc = next(p for p in self.processes if p.name == name)
         if proc.alive():
             raise RuntimeError(f"{name} is still running")
+        if params:
+            proc.argv = proc.argv + ros_args(params)[1:]       # a later -p overrides an earlier one
         if name == "cell_twin":                     # its new devices are waited for anew
             for link in ("dynpick", "hande"):
                 (self.run_dir / "dev" / link).unlink(missing_ok=True)

@@ -11,6 +11,7 @@ is printed) or no answer within --wait-s.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import threading
 
@@ -60,7 +61,23 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.stage < 0:
         parser.error(f"stage must be >= 0, got {args.stage}")
-    return publish_stage(args.object, args.stage, args.wait_s)
+    if not args.wait_s > 0:
+        parser.error(f"--wait-s must be > 0, got {args.wait_s}")
+    for sig in (signal.SIGINT, signal.SIGTERM):          # one way to stop: exit 130, no traceback
+        signal.signal(sig, _interrupt)
+    try:
+        return publish_stage(args.object, args.stage, args.wait_s)
+    except KeyboardInterrupt:
+        print("cell-ctl: interrupted before the sequencer answered", file=sys.stderr)
+        return STOPPED_EXIT
+
+
+#: exit code after SIGINT or SIGTERM (the shell's 128 + SIGINT)
+STOPPED_EXIT = 130
+
+
+def _interrupt(signum, _frame):
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -13,15 +13,16 @@ mid-operation does not leave the arm loading the product on its own.
 from __future__ import annotations
 
 import threading
+import time
 
 from builtin_interfaces.msg import Time
-from cell_common.futures import wait_for_future
+from cell_common.futures import PROGRESS_S, wait_for_future
 from cell_common.node_main import run_node
 from rclpy.action import ActionClient
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 from fixture_msgs.action import Grip, RunOperation
 from std_srvs.srv import Trigger
@@ -65,7 +66,9 @@ class CellSequencerNode(Node):
         # clear the fixture faults whose cause is gone (a loss of support latches vacuum_lost), as
         # the operator does on the real cell; a trial without repositioning clears them too
         self.declare_parameter("regrip_after_reposition", True)
-        self.declare_parameter("lease_rate_hz", 10.0)   # iiwa/operation_lease while an operation runs
+        self.declare_parameter("lease_rate_hz", 10.0)   # iiwa/operation_lease
+        # the bridge publishes iiwa/operation_active at 10 Hz: silence this long = bridge lost
+        self.declare_parameter("bridge_timeout_s", 2.0)
 
         p = self.get_parameters_by_prefix("")
         self.product = load_product(p["product"].value)
@@ -102,6 +105,13 @@ class CellSequencerNode(Node):
         # lease it already hears; its own group, so the lease goes out while other callbacks wait
         self.create_timer(1.0 / lease_rate, self._renew_lease, callback_group=MutuallyExclusiveCallbackGroup())
         self.create_subscription(StageRequest, "cell/stage", self.on_stage, RELIABLE, callback_group=group)
+        self.bridge_timeout_s = p["bridge_timeout_s"].value
+        if not 0.2 <= self.bridge_timeout_s <= 60.0:
+            raise SequencerConfigError(f"parameter bridge_timeout_s: {self.bridge_timeout_s!r} is not in [0.2, 60] s")
+        self._bridge_heard_s = time.monotonic()
+        self.create_subscription(Bool, "iiwa/operation_active", self._on_bridge_status,
+                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         self.runner = StageRunner(self, active_phases=p["active_phases"].value,
                                   stationary_s=p["stationary_s"].value)
         self._stage = 0
@@ -211,21 +221,49 @@ class CellSequencerNode(Node):
             if remaining:
                 return OperationOutcome(False, f"fixture faults remain: {remaining}")
         if not self.arm.wait_for_server(timeout_sec=10.0):
-            raise RuntimeError("no iiwa/run_operation action server")
+            return OperationOutcome(False, "no iiwa/run_operation action server within 10 s")
         goal = RunOperation.Goal(kind=trial.operation, name=trial.name, force=trial.force,
                                  torque=trial.torque, rate=self.directional_rate)
         goal.target.x, goal.target.y, goal.target.z = (float(v) for v in trial.target)
         goal.direction.x, goal.direction.y, goal.direction.z = (float(v) for v in trial.direction)
         handle = wait_for_future(self.arm.send_goal_async(
-            goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0, "goal response")
+            goal, feedback_callback=lambda fb: on_phase(fb.feedback.phase)), 10.0,
+            f"the /iiwa/run_operation goal response for {trial.name} #{trial.trial}")
         if not handle.accepted:
             return OperationOutcome(False, "goal rejected by the arm")
-        response = wait_for_future(handle.get_result_async(), self.operation_timeout_s,
-                                   f"the /iiwa/run_operation result of {trial.name} #{trial.trial}", log=self._note)
+        response, lost = self._await_result(handle, trial)
+        if response is None:
+            return OperationOutcome(False, lost)
         result = response.result
         if trial.kind == "directional":
             return directional_outcome(bool(result.success), result.failure_reason)
         return OperationOutcome(bool(result.success), result.failure_reason)
+
+    def _await_result(self, handle, trial):
+        """The operation's result, or (None, why) when the bridge fell silent (its 10 Hz
+        iiwa/operation_active stopped: the process died, and DDS would notice only after its
+        lease) or the operation outlasted ``operation_timeout_s``."""
+        what = f"the /iiwa/run_operation result of {trial.name} #{trial.trial}"
+        future = handle.get_result_async()
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        start = time.monotonic()
+        next_note = start + PROGRESS_S
+        while not done.wait(0.1):
+            now = time.monotonic()
+            silent = now - self._bridge_heard_s
+            if silent > self.bridge_timeout_s:
+                return None, (f"arm bridge lost: no iiwa/operation_active for {silent:.1f} s "
+                              f"(limit {self.bridge_timeout_s:g} s) while waiting for {what}")
+            if now - start > self.operation_timeout_s:
+                return None, f"timed out after {self.operation_timeout_s:.0f} s waiting for {what}"
+            if now >= next_note:
+                self._note(f"waiting {now - start:.0f} s of {self.operation_timeout_s:.0f} s for {what}")
+                next_note = now + PROGRESS_S
+        return future.result(), ""
+
+    def _on_bridge_status(self, _msg) -> None:
+        self._bridge_heard_s = time.monotonic()
 
     def _note(self, text: str) -> None:
         self.get_logger().info(f"stage {self._stage}: {text}")

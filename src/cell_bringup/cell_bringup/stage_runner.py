@@ -124,6 +124,10 @@ class StageRunner:
 
         try:
             outcome = self.hooks.run(trial, on_phase)
+        except StageCancelled:
+            raise
+        except Exception as exc:  # noqa: BLE001 - e.g. an unanswered goal: this trial fails, named
+            outcome = OperationOutcome(False, f"{type(exc).__name__}: {exc}")
         finally:
             if open_[0]:
                 self.hooks.mark(trial, False)

@@ -67,3 +67,14 @@ def test_cell_ctl_fails_without_a_sequencer(procs):
     ctl = procs.python("-m", "cell_bringup.cell_ctl", "stage", "1", "--wait-s", "1", name="cell-ctl")
     assert ctl.popen.wait(20) == 1
     assert "no answer" in ctl.output and "is the cell sequencer running?" in ctl.output
+
+
+def test_cell_ctl_stops_on_sigterm_as_on_sigint(procs):
+    import signal
+    import time
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        ctl = procs.python("-m", "cell_bringup.cell_ctl", "stage", "1", "--wait-s", "30", name="cell-ctl")
+        time.sleep(2.0)
+        ctl.popen.send_signal(sig)
+        assert ctl.popen.wait(20) == 130
+        assert "interrupted" in ctl.output and "Traceback" not in ctl.output

@@ -60,13 +60,13 @@ def test_a_failed_operation_is_counted_and_the_stage_goes_on():
     assert hooks.events[-1] == ("status", "done", 2, 2, 1)
 
 
-def test_an_exception_closes_the_marker_and_reports_failure():
+def test_an_exception_closes_the_marker_and_fails_that_trial_named():
     hooks = Recorder(["press", "boom"])
     runner = StageRunner(hooks, stationary_s=0, sleep=lambda s: None)
-    with pytest.raises(RuntimeError, match="exploded"):
-        runner.run_stage(1, [_trial("dis-2", 0)])
+    assert runner.run_stage(1, [_trial("dis-2", 0), _trial("dis-2", 1)]) == (2, 2)
     assert ("mark", "dis-2", 0, False) in hooks.events
-    assert hooks.events[-1][:2] == ("status", "failed")
+    assert hooks.messages[1] == "dis-2 #0: failed: RuntimeError: arm exploded"
+    assert hooks.events[-1] == ("status", "done", 2, 2, 2)
     assert not runner.busy.locked()
 
 
