@@ -16,13 +16,15 @@ import sys
 import threading
 
 
-def publish_stage(obj: str, stage: int, wait_s: float) -> int:
+def publish_stage(obj: str, stage: int, wait_s: float, stop: threading.Event | None = None) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
     from .stage_request import StageRejected, StageRequester
 
-    rclpy.init()
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)   # main() handles the signals
     node = rclpy.create_node("cell_ctl")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -31,7 +33,7 @@ def publish_stage(obj: str, stage: int, wait_s: float) -> int:
     try:
         requester = StageRequester(node)
         try:
-            requester.request(obj, stage, timeout_s=wait_s)
+            requester.request(obj, stage, timeout_s=wait_s, stop=stop)
         except StageRejected as exc:
             print(f"cell-ctl: stage {stage} of {obj!r} rejected: {exc}", file=sys.stderr)
             return 1
@@ -63,21 +65,23 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"stage must be >= 0, got {args.stage}")
     if not args.wait_s > 0:
         parser.error(f"--wait-s must be > 0, got {args.wait_s}")
-    for sig in (signal.SIGINT, signal.SIGTERM):          # one way to stop: exit 130, no traceback
-        signal.signal(sig, _interrupt)
+    # one way to stop: SIGINT and SIGTERM only set a flag that the wait looks at, so neither can
+    # cut rclpy's set-up or tear-down short; exit 130, no traceback
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     try:
-        return publish_stage(args.object, args.stage, args.wait_s)
+        code = publish_stage(args.object, args.stage, args.wait_s, stop)
     except KeyboardInterrupt:
+        code = STOPPED_EXIT
+    if stop.is_set():
         print("cell-ctl: interrupted before the sequencer answered", file=sys.stderr)
         return STOPPED_EXIT
+    return code
 
 
 #: exit code after SIGINT or SIGTERM (the shell's 128 + SIGINT)
 STOPPED_EXIT = 130
-
-
-def _interrupt(signum, _frame):
-    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -62,8 +62,10 @@ class StageRequester:
     def _answer_to(self, stamp) -> StageStatus | None:
         return next((m for m in reversed(self._answers) if same_stamp(m.request_stamp, stamp)), None)
 
-    def request(self, obj: str, stage: int, timeout_s: float = 30.0, retry_s: float = 1.0) -> StageRequest:
-        """Publish the request until the sequencer answers it (every ``retry_s``).
+    def request(self, obj: str, stage: int, timeout_s: float = 30.0, retry_s: float = 1.0,
+                stop: threading.Event | None = None) -> StageRequest:
+        """Publish the request until the sequencer answers it (every ``retry_s``), or ``stop``
+        is set (then KeyboardInterrupt, within 0.1 s).
 
         Returns the request (its stamp identifies the stage's statuses).
         Raises:
@@ -90,7 +92,11 @@ class StageRequester:
                         "is the cell sequencer running?")
                 self.pub.publish(msg)
                 sends += 1
-                self._cond.wait(min(retry_s, remaining))
+                resend = time.monotonic() + min(retry_s, remaining)
+                while time.monotonic() < resend and self._answer_to(msg.header.stamp) is None:
+                    if stop is not None and stop.is_set():
+                        raise KeyboardInterrupt
+                    self._cond.wait(min(0.1, max(0.0, resend - time.monotonic())))
 
     def wait_finished(self, request: StageRequest, timeout_s: float, progress=None,
                       progress_s: float = 30.0) -> StageStatus:
