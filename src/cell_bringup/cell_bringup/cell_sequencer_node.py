@@ -163,10 +163,8 @@ class CellSequencerNode(Node):
         try:
             done, failed = self.runner.run_stage(stage, trials, seed=self.seed)
             self.get_logger().info(f"stage {stage}: {done} trials, {failed} failed")
-        except Exception as exc:  # already reported on cell/stage_status
+        except Exception as exc:  # already reported on cell/stage_status (which freed the sequencer)
             self.get_logger().error(f"stage {stage} aborted: {exc}")
-        finally:
-            self._stage_active = False
 
     # --- StageHooks ----------------------------------------------------------------------------
     def reposition(self, stage, trial, seed):
@@ -279,6 +277,10 @@ class CellSequencerNode(Node):
         self.trial_pub.publish(msg)
 
     def status(self, state, done, total, failed, message):
+        if state in (StageStatus.STATE_DONE, StageStatus.STATE_FAILED):
+            # before the final status goes out: a client that answers it with the next request
+            # at once must find the sequencer free
+            self._stage_active = False
         stamp = self._request.header.stamp if self._request is not None else Time()
         self._last_status = self._publish_status(self._stage, stamp, state, done, total, failed, message)
         self.get_logger().info(f"[stage {self._stage}] {state} {done}/{total} ({failed} failed): {message}")

@@ -75,3 +75,35 @@ def test_every_request_is_answered_with_its_stamp(procs, ros_probe):
     after = [m for _, m in ros_probe.snapshot(statuses) if m.request_stamp.sec == 13]
     assert len(after) == before + 1 and after[-1].state == "done"
     assert "accepted" not in [m.state for m in after[before:]] and again
+
+
+def test_the_next_stage_requested_on_the_final_status_is_accepted(procs, ros_probe):
+    """A client that answers `done` with the next request at once must find the sequencer free
+    (the demo crashed on "stage 0 is still running" in that moment)."""
+    seq = procs.python("-m", "cell_bringup.cell_sequencer_node", "--ros-args", "-p", "quick:=true",
+                       name="sequencer")
+    seq.wait_for_line(r"waiting for StageRequest", timeout_s=60)
+    pub = ros_probe.node.create_publisher(StageRequest, "cell/stage", RELIABLE)
+    answers = []
+
+    def on_status(msg):
+        answers.append(msg)
+        if msg.state == "done" and msg.request_stamp.sec < 30:    # at once, from the callback
+            nxt = StageRequest(object="screwdriver", stage=3)
+            nxt.header.stamp.sec = msg.request_stamp.sec + 1
+            pub.publish(nxt)
+    ros_probe.node.create_subscription(StageStatus, "cell/stage_status", on_status,
+                                       QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                                                  durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    deadline = time.monotonic() + 20
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    first = StageRequest(object="screwdriver", stage=3)       # no trial in the quick protocol
+    first.header.stamp.sec = 21
+    pub.publish(first)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and len({m.request_stamp.sec for m in answers if m.state == "done"}) < 5:
+        time.sleep(0.05)
+    states = [(m.request_stamp.sec, m.state) for m in answers]
+    assert "rejected" not in [s for _, s in states], states
+    assert {sec for sec, s in states if s == "done"} >= {21, 22, 23, 24, 25}
