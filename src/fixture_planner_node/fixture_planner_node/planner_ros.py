@@ -1,6 +1,7 @@
-"""``planner``: the ROS 2 node that plans the shared layout and publishes it.
+"""The ROS 2 node class ``planner`` (:class:`PlannerNode`); the entry point is :mod:`.planner_node`.
 
-Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
+This module imports rclpy and the messages at module level, so only :func:`planner_node.main`
+imports it, after its stop handlers are in place (see :mod:`.startup`). Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
 
 * action ``planner/plan`` (fixture_msgs/action/PlanLayout): goal product / seed / seeds /
   iterations / init / weights (0 or empty = the node's parameter); feedback phase ("ddpm", "init",
@@ -17,6 +18,14 @@ Parameters: ``product`` (screwdriver), ``seed`` (0), ``seeds`` (500), ``iteratio
 ``init`` (ddpm), ``weights`` (J4), ``output_dir`` (out), ``plan_on_start`` (false),
 ``layout_file`` ("" = none), ``config_file`` ("" = packaged config/planner.yaml), ``frame_id``
 (object), ``feedback_period_s`` (0.1).
+
+Start-up validation (ConfigError, exit code 2, one line): every parameter in range, the
+configuration file loads, the product loads (built-in name or folder: YAML, meshes), the
+``layout_file`` parses, names only the product's models and lies on the product. Goals and
+GetLayout requests are checked field by field first (:mod:`.validation`); an invalid goal is
+accepted and aborted at once with ``invalid goal: FIELD = VALUE: REASON`` in ``result.message``.
+A stop request (SIGINT/SIGTERM, :func:`.startup.stop_requested`) ends a running plan at its next
+step, so the process never waits for a plan to finish.
 """
 from __future__ import annotations
 
@@ -39,10 +48,13 @@ from fixture_msgs.msg import FixtureLayout
 from fixture_msgs.srv import GetLayout
 
 from .conversions import layout_to_msg
-from .errors import FixturePlannerError
+from .errors import ConfigError, FixturePlannerError
+from .startup import one_line, stop_requested
+from .validation import (GoalError, check_layout_fits, check_parameters, validate_get_layout,
+                         validate_plan_goal)
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-INITS = ("ddpm", "random")
+CHECKED = ("product", "seed", "seeds", "iterations", "init", "weights", "output_dir", "frame_id", "feedback_period_s")
 
 
 class PlannerNode(Node):
@@ -62,10 +74,13 @@ class PlannerNode(Node):
         self.declare_parameter("config_file", "")
         self.declare_parameter("frame_id", "object")
         self.declare_parameter("feedback_period_s", 0.1)
+        check_parameters({p: self.get_parameter(p).value for p in CHECKED if p != "weights"})
+        self._config = self._load_config()
+        self._presets = tuple(self._config.objective.presets)
+        check_parameters({"weights": self.get_parameter("weights").value}, self._presets)
+        self._evaluator = self._load_product(self.get_parameter("product").value)
         self.add_on_set_parameters_callback(self._validate)
-        bad = self._check({p: self.get_parameter(p).value for p in ("seeds", "iterations", "init", "feedback_period_s")})
-        if bad:
-            raise FixturePlannerError(f"planner: invalid parameter: {bad}")
+        self._stop = threading.Event()          # set on destroy: a running plan ends at its next step
 
         self._lock = threading.Lock()
         self._busy = False
@@ -84,23 +99,40 @@ class PlannerNode(Node):
         if p["plan_on_start"]:
             self._start_timer = self.create_timer(0.1, self._plan_on_start, callback_group=group)
         self.get_logger().info("planner ready: action planner/plan, service planner/get_layout, topic fixture/layout")
+        if not self.context.ok():
+            # a stop signal arrived while this was being built (rclpy shut the context down):
+            # stop here, before an executor is created on the dead context (its constructor
+            # fails there and its __del__ prints a traceback)
+            raise KeyboardInterrupt("stop requested during start-up")
 
     # ------------------------------------------------------------------ parameters
-    @staticmethod
-    def _check(values: Dict[str, Any]) -> str:
-        if "seeds" in values and int(values["seeds"]) < 1:
-            return f"seeds must be >= 1 (got {values['seeds']})"
-        if "iterations" in values and int(values["iterations"]) < 0:
-            return f"iterations must be >= 0 (got {values['iterations']})"
-        if "init" in values and values["init"] not in INITS:
-            return f"init must be one of {INITS} (got {values['init']!r})"
-        if "feedback_period_s" in values and not float(values["feedback_period_s"]) >= 0:
-            return f"feedback_period_s must be >= 0 (got {values['feedback_period_s']})"
-        return ""
+    def _load_config(self):
+        """The configuration file (``config_file`` or the packaged one), validated at start-up."""
+        from .config import load_config
+
+        path = self._param("config_file")
+        try:
+            return load_config(path or None)
+        except FixturePlannerError as exc:
+            raise ConfigError(f"parameter config_file = {path!r}: {one_line(exc)}") from None
+
+    def _load_product(self, product: str):
+        """The product's evaluator (YAML, meshes, surface model), cached for the plans; a product
+        that does not exist or is broken is a bad configuration, not a plan that fails later."""
+        from .physics.evaluator import get_evaluator
+
+        try:
+            return get_evaluator(product, self._param("config_file") or None)
+        except FixturePlannerError as exc:
+            raise ConfigError(f"parameter product = {product!r}: {one_line(exc)}") from None
 
     def _validate(self, params) -> SetParametersResult:
-        reason = self._check({p.name: p.value for p in params})
-        return SetParametersResult(successful=not reason, reason=reason)
+        try:
+            values = {p.name: p.value for p in params if p.name in CHECKED}
+            check_parameters(values, self._presets)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
 
     def _param(self, name: str):
         return self.get_parameter(name).value
@@ -111,15 +143,19 @@ class PlannerNode(Node):
         self.pub.publish(layout_to_msg(layout, self._param("frame_id"), self.get_clock().now().to_msg()))
 
     def _publish_file(self, path: str) -> None:
+        """Publish ``layout_file`` at start; a file that does not parse or does not fit the product
+        ends the node (ConfigError): a cell started on it would otherwise apply nothing, or another
+        product's layout."""
         from .layout_io import read_layout
 
         try:
             lay = read_layout(path)  # validates hands; keeps the planner's extra keys
+            check_layout_fits(lay, self._evaluator)
             data = json.loads(Path(path).read_text())
             data["hands"] = lay.to_dict()["hands"]
         except (FixturePlannerError, OSError, ValueError) as exc:
-            self.get_logger().error(f"layout_file: {exc}")
-            return
+            raise ConfigError(f"parameter layout_file = {path!r}: {one_line(exc)}") from None
+        data.setdefault("product", self._evaluator.product.name)
         self._publish(data)
         self.get_logger().info(f"published layout from {path} (product {data.get('product', '?')})")
 
@@ -135,12 +171,27 @@ class PlannerNode(Node):
             return None
 
     # ------------------------------------------------------------------ planning
+    def _stopping(self) -> bool:
+        """The node is being destroyed or the process was asked to stop."""
+        return self._stop.is_set() or stop_requested()
+
     def _run_plan(self, product: str, seed: int, seeds: int, iterations: int, init: str, weights: str,
                   feedback=None, should_stop=None):
         from .search import plan
 
+        def stop() -> bool:
+            return self._stopping() or (should_stop is not None and should_stop())
+
         return plan(product, seed=seed, init=init, seeds=seeds, iterations=iterations, weights=weights,
-                    config=self._param("config_file") or None, progress=feedback, should_stop=should_stop)
+                    config=self._param("config_file") or None, progress=feedback, should_stop=stop)
+
+    def _goal_defaults(self) -> Dict[str, Any]:
+        return {n: self._param(n) for n in ("product", "seeds", "iterations", "init", "weights")}
+
+    def _check_product(self, product: str) -> None:
+        from .physics.evaluator import get_evaluator
+
+        get_evaluator(product, self._param("config_file") or None)
 
     def _finish(self, res) -> Optional[Path]:
         """Publish and write a completed successful plan."""
@@ -159,6 +210,8 @@ class PlannerNode(Node):
             p = {n: self._param(n) for n in ("product", "seed", "seeds", "iterations", "init", "weights")}
             self.get_logger().info(f"planning on start: {p}")
             res = self._run_plan(**p)
+            if self._stopping():
+                return
             path = self._finish(res)
             self.get_logger().info(f"plan on start: {res.message}" + (f"; wrote {path}" if path else ""))
         except FixturePlannerError as exc:
@@ -183,12 +236,15 @@ class PlannerNode(Node):
         g = goal_handle.request
         result = PlanLayout.Result()
         try:
-            args = dict(product=g.product or self._param("product"), seed=int(g.seed),
-                        seeds=int(g.seeds) or int(self._param("seeds")),
-                        iterations=int(g.iterations) or int(self._param("iterations")),
-                        init=g.init or self._param("init"), weights=g.weights or self._param("weights"))
-            if args["init"] not in INITS:
-                raise FixturePlannerError(f"goal.init must be one of {INITS} (got {args['init']!r})")
+            try:
+                args = validate_plan_goal(
+                    dict(product=g.product, seed=g.seed, seeds=g.seeds, iterations=g.iterations, init=g.init,
+                         weights=g.weights), self._goal_defaults(), self._presets, self._check_product)
+            except GoalError as exc:
+                result.success, result.message = False, str(exc)
+                self.get_logger().warn(f"planner/plan: {exc}; nothing planned")
+                goal_handle.abort()
+                return result
             self.get_logger().info(f"planner/plan: {args}")
             period = float(self._param("feedback_period_s"))
             state = {"t": 0.0, "phase": None}
@@ -203,6 +259,8 @@ class PlannerNode(Node):
                     best_objective=float(best) if math.isfinite(best) else 0.0))
 
             res = self._run_plan(**args, feedback=feedback, should_stop=lambda: goal_handle.is_cancel_requested)
+            if self._stopping():
+                return result                   # the node is going down: publish nothing
             result.success = bool(res.success)
             result.message = res.message
             if res.layout is not None:
@@ -227,6 +285,12 @@ class PlannerNode(Node):
 
     def _on_get_layout(self, request, response):
         lay = self._latest
+        try:
+            validate_get_layout(request.product)
+        except GoalError as exc:
+            response.available, response.message = False, str(exc)
+            self.get_logger().warn(f"planner/get_layout: {exc}")
+            return response
         if lay is None:
             response.available = False
             response.message = "no layout has been planned yet"
@@ -240,10 +304,6 @@ class PlannerNode(Node):
         return response
 
 
-def main(args=None) -> int:
-    return run_node(PlannerNode, args=args, num_threads=4,
-                    errors={FixturePlannerError: (2, "planner: error")})
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    def destroy_node(self):
+        self._stop.set()
+        return super().destroy_node()

@@ -4,6 +4,10 @@
   PlanLayout goal, records every feedback message, optionally cancels once BO feedback reaches the
   given iteration and optionally tries a second goal while the first runs; prints
   ``REPORT <json>`` with feedback, status, result.
+* ``goals JSON``: sends each goal of the JSON list (dicts of PlanLayout goal fields) one after
+  the other and waits for its result; prints ``REPORT <json>`` with, per goal, whether it was
+  accepted, its status, success, message and how many feedback messages it produced; then
+  calls planner/get_layout with each product of ``requests`` (a second JSON list, optional).
 * ``listen TIMEOUT_S``: subscribes to fixture/layout (latched QoS) as a late joiner and calls
   planner/get_layout; prints ``REPORT <json>``.
 """
@@ -75,6 +79,43 @@ def run_goal(argv):
     return rep
 
 
+def run_goals(argv):
+    goals = json.loads(argv[0])
+    requests = json.loads(argv[1]) if len(argv) > 1 else []
+    node = Node("planner_test_goals")
+    rep = {"goals": [], "requests": []}
+    client = ActionClient(node, PlanLayout, "planner/plan")
+    if not client.wait_for_server(timeout_sec=30):
+        return rep
+    for fields in goals:
+        feedback = []
+        fut = client.send_goal_async(PlanLayout.Goal(**fields), feedback_callback=lambda fb: feedback.append(1))
+        out = {"goal": fields, "accepted": None, "status": None, "success": None, "message": None}
+        rep["goals"].append(out)
+        if not spin_until(node, fut, 30):
+            continue
+        out["accepted"] = bool(fut.result().accepted)
+        if not out["accepted"]:
+            continue
+        res = fut.result().get_result_async()
+        spin_until(node, res, 240)
+        if res.done():
+            r = res.result()
+            out["status"] = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted",
+                             GoalStatus.STATUS_CANCELED: "canceled"}.get(r.status, str(r.status))
+            out["success"], out["message"] = r.result.success, r.result.message
+        out["feedback"] = len(feedback)
+    cli = node.create_client(GetLayout, "planner/get_layout")
+    if requests and cli.wait_for_service(timeout_sec=10):
+        for prod in requests:
+            f = cli.call_async(GetLayout.Request(product=prod))
+            if spin_until(node, f, 10):
+                rep["requests"].append({"product": prod, "available": f.result().available,
+                                        "message": f.result().message})
+    node.destroy_node()
+    return rep
+
+
 def run_listen(argv):
     timeout = float(argv[0])
     node = Node("planner_test_listener")
@@ -100,7 +141,8 @@ def main():
     role = sys.argv[1]
     rclpy.init()
     try:
-        rep = run_goal(sys.argv[2:]) if role == "goal" else run_listen(sys.argv[2:])
+        roles = {"goal": run_goal, "goals": run_goals, "listen": run_listen}
+        rep = roles[role](sys.argv[2:])
         print("REPORT " + json.dumps(rep), flush=True)
     finally:
         rclpy.try_shutdown()

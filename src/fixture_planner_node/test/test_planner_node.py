@@ -78,5 +78,5 @@ def test_plan_on_start_publishes_and_writes(procs, tmp_path, tiny_config):
 def test_invalid_parameter_is_refused(procs, tmp_path, tiny_config):
     args = [sys.executable, "-m", "fixture_planner_node.planner_node", "--ros-args", "-p", "init:=bogus"]
     node = procs.start(args, name="bad-planner")
-    node.wait_for_line(r"planner: error: planner: invalid parameter: init must be one of", timeout_s=60)
+    node.wait_for_line(r"planner: invalid configuration: parameter init = .bogus.: must be one of", timeout_s=60)
     assert node.popen.wait(20) == 2
