@@ -217,11 +217,10 @@ def case_kill(cell: Cell, name: str) -> Row:
     try:
         if name == "balloon_hand_io":
             # the devices kept their outputs: the new supervisor adopts the held product (vacuum
-            # on), so the layout is not applied again under it; re-asserting the grip is allowed
-            c.fault = None
-            c.fixture_ready(60.0)
+            # on) and the modules' heights; only its arming went with the process. Stage 1's
+            # trial repositions, re-grips and clears the faults of stage 0's last directional
+            # test (which ends in a loss of support) as every trial does
             c.arm_fixture()
-            c.grip_all()
         cell.start_stage(1).join(300)
         after = cell.statuses[-1]
         resumed = getattr(after, "state", str(after))

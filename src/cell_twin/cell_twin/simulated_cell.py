@@ -27,6 +27,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
+from .errors import TwinStateError
 from .spec import CellGeometry, RemovableComponent, StageSpec, TwinConfig, hands_from_layout
 from .twin import CellTwin
 
@@ -231,7 +232,13 @@ class SimulatedCell:
                 with self._q_lock:
                     q = None if self._q is None else self._q.copy()
                 if q is not None and kin is not None:
-                    self._couple_tools(twin, kin, world_T_base, q)
+                    try:
+                        self._couple_tools(twin, kin, world_T_base, q)
+                    except TwinStateError as exc:
+                        # e.g. a Hand-E closed far from the product after the arm bridge
+                        # restarted at home: no grasp, and the world keeps running
+                        self._grasped = True          # until the fingers open again
+                        log.warning("gripper closed where it grasps nothing: %s", exc)
                 self._couple_valves(twin)
                 carry += self.config.period_s
                 n = int(carry / twin.timestep)
