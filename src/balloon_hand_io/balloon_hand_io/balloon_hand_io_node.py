@@ -32,9 +32,10 @@ from fixture_msgs.msg import FixtureFault, FixtureLayout, FixtureState, HandComm
 
 from .canopen_devices import Valve
 from .config import INTERFACES, BusConfig, FixtureConfig, default_config_path, load_config
-from .errors import BalloonHandIoError, ConfigError
+from .errors import BalloonHandIoError, ConfigError, GoalValidationError
 from .fixture import Fixture
 from .sim.virtual_fixture import VirtualFixture
+from .validation import LayoutHand, check_timeout, validate_apply_goal, validate_grip_goal, validate_hand_command
 from .watchdog import Fault
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -259,28 +260,49 @@ class BalloonHandIoNode(Node):
                                + ", ".join(f"hand {h.id} {h.model} z={h.position.z:.4f}" for h in msg.hands))
 
     def _on_command(self, msg: HandCommand) -> None:
-        """A topic has no answer: a refusal is a warning here and counted in /diagnostics."""
+        """A topic has no answer: a refusal is a warning here and counted in /diagnostics.
+        Every field is validated first (:mod:`.validation`), then the interlocks decide."""
         try:
-            self.fixture.hand_command(msg.hand_id, height_m=msg.height if msg.move else None,
-                                      valve=None if msg.valve == HandCommand.VALVE_KEEP else Valve(msg.valve))
+            hand, height, valve = validate_hand_command(msg.hand_id, msg.move, msg.height, msg.valve, self.config)
+        except GoalValidationError as exc:
+            self._refused(exc)
+            self.get_logger().warning(f"hand command refused: {exc}")
+            return
+        try:
+            self.fixture.hand_command(hand, height_m=height, valve=None if valve is None else Valve(valve))
         except (BalloonHandIoError, ValueError, KeyError) as exc:
             reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             self.get_logger().warning(f"hand command refused: {reason}")
 
     # ------------------------------------------------------------------ actions
+    def _refused(self, exc: GoalValidationError) -> None:
+        """Count an invalid goal or command like an interlock refusal (/diagnostics)."""
+        self.fixture.interlock.record_refusal(str(exc))
+
+    def _invalid(self, goal_handle, result, exc: GoalValidationError):
+        """A ROS 2 goal response carries no reason: the goal was accepted and ends here, aborted
+        with the reason in ``result.message``; nothing was sent to a device."""
+        self._refused(exc)
+        return self._finish(goal_handle, result, False, str(exc))
+
     def _execute_apply(self, goal_handle):
         goal = goal_handle.request
         result = ApplyLayout.Result()
-        layout = goal.layout if goal.layout.hands else self._latest_layout
+        layout, source = (goal.layout, "layout") if goal.layout.hands else (self._latest_layout, "fixture/layout")
         if layout is None or not layout.hands:
+            try:
+                check_timeout(goal.timeout_s)
+            except GoalValidationError as exc:
+                return self._invalid(goal_handle, result, exc)
             return self._finish(goal_handle, result, False, "no layout in the goal and none received on "
                                                             "fixture/layout")
         try:
-            heights = {}
-            for hand in layout.hands:
-                if hand.id not in self.config.hand_ids:
-                    raise BalloonHandIoError(f"layout names hand {hand.id}; this fixture has {self.config.hand_ids}")
-                heights[hand.id] = self.config.module_height_for(hand.id, hand.position.z)
+            heights, timeout_s = validate_apply_goal(
+                [LayoutHand(h.id, h.position.x, h.position.y, h.position.z) for h in layout.hands],
+                goal.timeout_s, self.config, source)
+        except GoalValidationError as exc:
+            return self._invalid(goal_handle, result, exc)
+        try:
             if not self._goal_lock.acquire(blocking=False):
                 return self._finish(goal_handle, result, False, "busy: another apply_layout goal is running")
             try:
@@ -288,7 +310,7 @@ class BalloonHandIoNode(Node):
                     goal_handle.publish_feedback(ApplyLayout.Feedback(
                         heights=[current[h] for h in sorted(current)]))
 
-                outcome = self.fixture.apply_heights(heights, timeout_s=goal.timeout_s or None, feedback=feedback,
+                outcome = self.fixture.apply_heights(heights, timeout_s=timeout_s, feedback=feedback,
                                                      cancel=lambda: goal_handle.is_cancel_requested)
             finally:
                 self._goal_lock.release()
@@ -302,18 +324,21 @@ class BalloonHandIoNode(Node):
     def _execute_grip(self, goal_handle):
         goal = goal_handle.request
         result = Grip.Result()
-        hands = list(goal.hand_ids) or self.config.hand_ids
+        try:
+            hands, threshold_pa, timeout_s = validate_grip_goal(
+                goal.grip, goal.hand_ids, goal.threshold_pa, goal.timeout_s, goal.release_holding, self.config)
+        except GoalValidationError as exc:
+            return self._invalid(goal_handle, result, exc)
 
         def feedback(pressures):
             goal_handle.publish_feedback(Grip.Feedback(pressure=[pressures[h] for h in hands]))
 
         try:
             if goal.grip:
-                outcome = self.fixture.grip(hands, threshold_pa=goal.threshold_pa or None,
-                                            timeout_s=goal.timeout_s or None, feedback=feedback,
-                                            cancel=lambda: goal_handle.is_cancel_requested)
+                outcome = self.fixture.grip(hands, threshold_pa=threshold_pa, timeout_s=timeout_s,
+                                            feedback=feedback, cancel=lambda: goal_handle.is_cancel_requested)
             else:
-                outcome = self.fixture.release(hands, timeout_s=goal.timeout_s or None, feedback=feedback,
+                outcome = self.fixture.release(hands, timeout_s=timeout_s, feedback=feedback,
                                                cancel=lambda: goal_handle.is_cancel_requested,
                                                release_holding=goal.release_holding)
         except (BalloonHandIoError, KeyError) as exc:

@@ -147,3 +147,16 @@ class ArmNotIdleError(InterlockError):
 class LayoutNotAppliedError(InterlockError):
     """A grip while the applied layout is no longer valid (a height module rebooted or re-homed
     since the layout was applied): the hands stand at heights nobody planned."""
+
+
+class GoalValidationError(BalloonHandIoError, ValueError):
+    """A goal or command field is invalid (not finite, out of range, an unknown hand or kind):
+    refused before the interlock is even asked and before anything is sent to a device.
+    ``kind`` is "goal" (the actions) or "command" (the HandCommand topic)."""
+
+    def __init__(self, field: str, value: Any, reason: str, kind: str = "goal"):
+        self.field, self.value, self.reason, self.kind = field, value, reason, kind
+        shown = repr(value)
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        super().__init__(f"invalid {kind}: {field} = {shown}: {reason}")

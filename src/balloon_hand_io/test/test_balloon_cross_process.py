@@ -3,6 +3,7 @@
 ROS client in its own rclpy context sends goals, reads state and the latched fault topic.
 A second group runs ``balloon-hand-sim`` as its own process and injects faults over the bus."""
 import os
+import re
 import signal
 import sys
 import threading
@@ -537,6 +538,97 @@ def test_a_module_reboot_refuses_grip_until_the_layout_is_applied_again(cell):
     assert cell.client.wait(cell.client.states, lambda m: m.layout_applied, 2.0).layout_applied
     result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=True))
     assert result.success, result.message
+
+
+# ---------------------------------------------------------------------- goals validated first
+def _fixture_snapshot(cell):
+    snap = cell.sim.snapshot().hands
+    return {h: (round(snap[h].target_height_m, 6), snap[h].valve.name, snap[h].moving) for h in (1, 2, 3)}
+
+
+def _layout_with(hands):
+    """A FixtureLayout from (id, x, y, z) tuples."""
+    from fixture_msgs.msg import BalloonHand, FixtureLayout
+    layout = FixtureLayout(product="test-product")
+    for hand_id, x, y, z in hands:
+        hand = BalloonHand(id=hand_id, model="SGB30")
+        hand.position.x, hand.position.y, hand.position.z = x, y, z
+        layout.hands.append(hand)
+    return layout
+
+
+def test_every_bad_goal_field_is_refused_with_its_reason_and_nothing_moves(cell):
+    """One bad field at a time, of every field of ApplyLayout, Grip and HandCommand: each goal is
+    aborted at once with ``invalid goal: FIELD = VALUE: REASON``, each command refused with
+    ``invalid command: ...`` in the log; no module moves, no valve switches, no fault, the node
+    stays up; then good goals succeed."""
+    from fixture_msgs.action import ApplyLayout, Grip
+    from fixture_msgs.msg import FixtureFault, HandCommand
+    nan, inf = float("nan"), float("inf")
+    _clean(cell)
+    result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=_layout((0.01, 0.02, 0.0))))
+    assert result.success, result.message
+    time.sleep(0.2)
+    before = _fixture_snapshot(cell)
+    refused_before = int(_interlock_diag(cell)["refused_commands"])
+    fmark = cell.client.mark(cell.client.faults)
+    ok = (1, 0.01, 0.0, 0.0), (2, 0.02, 0.0, 0.0), (3, 0.03, 0.0, 0.0)
+    apply_goals = [
+        (ApplyLayout.Goal(layout=_layout((0.0, 0.0, 0.0)), timeout_s=nan), "timeout_s = nan: must be a finite number >= 0 s"),
+        (ApplyLayout.Goal(layout=_layout((0.0, 0.0, 0.0)), timeout_s=inf), "timeout_s = inf: must be a finite number"),
+        (ApplyLayout.Goal(layout=_layout((0.0, 0.0, 0.0)), timeout_s=-1.0), "timeout_s = -1.0: must be a finite number"),
+        (ApplyLayout.Goal(layout=_layout((0.0, 0.0, 0.0)), timeout_s=1e6), "timeout_s = 1000000.0: must be at most 600 s"),
+        (ApplyLayout.Goal(layout=_layout_with([ok[0], (9, 0.0, 0.0, 0.0)])), "layout.hands[1].id = 9: unknown hand"),
+        (ApplyLayout.Goal(layout=_layout_with([ok[0], ok[1], (1, 0.0, 0.0, 0.0)])), "layout.hands[2].id = 1: hand appears twice"),
+        (ApplyLayout.Goal(layout=_layout_with([ok[0], (2, nan, 0.0, 0.0)])), "layout.hands[1].position.x = nan: must be a finite"),
+        (ApplyLayout.Goal(layout=_layout_with([(1, 0.0, inf, 0.0)])), "layout.hands[0].position.y = inf: must be a finite"),
+        (ApplyLayout.Goal(layout=_layout_with([ok[0], ok[1], (3, 0.0, 0.0, nan)])), "layout.hands[2].position.z = nan"),
+        (ApplyLayout.Goal(layout=_layout_with([(1, 0.0, 0.0, 0.5)])), "layout.hands[0].position.z = 0.5: hand 1: module height"),
+        (ApplyLayout.Goal(layout=_layout_with([(1, 0.0, 0.0, -0.2)])), "is outside the limits [0.0000, 0.1200] m"),
+    ]
+    grip_goals = [
+        (Grip.Goal(grip=True, hand_ids=[4]), "hand_ids[0] = 4: unknown hand: this fixture has hands [1, 2, 3]"),
+        (Grip.Goal(grip=True, hand_ids=[2, 2]), "hand_ids[1] = 2: hand appears twice"),
+        (Grip.Goal(grip=True, threshold_pa=nan), "threshold_pa = nan: must be a finite number >= 0 Pa"),
+        (Grip.Goal(grip=True, threshold_pa=-40000.0), "threshold_pa = -40000.0: must be a finite number >= 0 Pa"),
+        (Grip.Goal(grip=True, threshold_pa=10.0), "threshold_pa = 10.0: must be 0 (the default) or in [25000, 101325] Pa"),
+        (Grip.Goal(grip=True, timeout_s=nan), "timeout_s = nan: must be a finite number >= 0 s"),
+        (Grip.Goal(grip=False, timeout_s=-1.0), "timeout_s = -1.0: must be a finite number >= 0 s"),
+        (Grip.Goal(grip=True, timeout_s=1e5), "timeout_s = 100000.0: must be at most 600 s"),
+        (Grip.Goal(grip=True, release_holding=True), "release_holding = True: only with grip=false"),
+    ]
+    for client, goals in ((cell.client.apply, apply_goals), (cell.client.grip, grip_goals)):
+        for goal, reason in goals:
+            result, feedback = cell.client.goal(client, goal, timeout_s=5.0)
+            assert not result.success and result.message.startswith("invalid goal: "), result.message
+            assert reason in result.message, (reason, result.message)
+            assert not feedback
+    commands = [
+        (HandCommand(hand_id=7, move=True, height=0.05), "invalid command: hand_id = 7: unknown hand"),
+        (HandCommand(hand_id=1, move=True, height=nan), "invalid command: height = nan: must be a finite number [m]"),
+        (HandCommand(hand_id=1, move=True, height=inf), "invalid command: height = inf: must be a finite number [m]"),
+        (HandCommand(hand_id=2, move=True, height=0.3), "invalid command: height = 0.3: hand 2: module height 0.3000 m "
+                                                        "is outside the limits"),
+        (HandCommand(hand_id=3, valve=9), "invalid command: valve = 9: must be one of 0 (KEEP), 1 (VACUUM)"),
+    ]
+    for command, reason in commands:
+        cell.client.command_pub.publish(command)
+        cell.node.wait_for_line(re.escape(f"hand command refused: {reason}"), timeout_s=5)
+    time.sleep(0.3)
+    assert _fixture_snapshot(cell) == before                  # no module moved, no valve switched
+    with pytest.raises(TimeoutError):
+        cell.client.wait(cell.client.faults, lambda m: m.code != FixtureFault.CODE_NONE, 0.3, since=fmark)
+    n_bad = len(apply_goals) + len(grip_goals) + len(commands)
+    diag = _interlock_diag(cell, lambda v: int(v["refused_commands"]) >= refused_before + n_bad)
+    assert diag["last_refusal"].startswith("invalid command: valve = 9")
+    assert cell.node.popen.poll() is None
+    # the server stays ready: good goals succeed
+    result, _ = cell.client.goal(cell.client.apply, ApplyLayout.Goal(layout=_layout((0.0, 0.01, 0.005)), timeout_s=5.0))
+    assert result.success, result.message
+    result, _ = cell.client.goal(cell.client.grip, Grip.Goal(grip=True, hand_ids=[1, 2, 3], threshold_pa=40000.0,
+                                                             timeout_s=2.0))
+    assert result.success and list(result.holding) == [True, True, True], result.message
+    _clean(cell)
 
 
 BAD_FILES = {
