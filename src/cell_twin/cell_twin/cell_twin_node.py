@@ -12,7 +12,7 @@ Start-up: a product that does not exist or is broken, a bad cell geometry, fixtu
 or `layout_file`, or a bad rate ends the node with exit code 2 and one line
 `cell_twin: invalid configuration: parameter NAME = VALUE: REASON`; SIGINT / SIGTERM exit 0
 without a traceback (the heavy imports, MuJoCo and the device simulators, happen in the node's
-construction, under the stop handlers of :func:`fixture_planner_node.startup.guarded_main`, from
+construction, under the stop handlers of :func:`cell_common.startup.guarded_main`, from
 the line `cell_twin: starting` on; rclpy and the messages are still imported at module level,
 before that line, because the node class derives from rclpy's Node).
 A `cell/reposition` request is checked first (:func:`validate_reposition`); a bad one is answered
@@ -27,7 +27,7 @@ import os
 import sys
 
 from cell_common.node_main import run_node
-from fixture_planner_node.startup import guarded_main, one_line
+from cell_common.startup import guarded_main, one_line
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

@@ -6,7 +6,7 @@
 ``fixture/layout``, service ``planner/get_layout``; see that module).
 
 Why this module is this small: it imports nothing heavy at module level. :func:`main` first
-installs the stop handlers (:mod:`.startup`) and only then imports rclpy, the messages, numpy and
+installs the stop handlers (:mod:`cell_common.startup`) and only then imports rclpy, the messages, numpy and
 the planner, so a Ctrl-C or SIGTERM at any moment of the start-up ends the process with exit code 0
 and no traceback. Exit codes: 0 requested stop, 2 bad configuration (one line
 ``planner: invalid configuration: ...``), 1 runtime failure.
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import sys
 
-from .startup import guarded_main
+from cell_common.startup import guarded_main
 
 
 def _run(args=None) -> int:

@@ -1,7 +1,7 @@
 """The ROS 2 node class ``planner`` (:class:`PlannerNode`); the entry point is :mod:`.planner_node`.
 
 This module imports rclpy and the messages at module level, so only :func:`planner_node.main`
-imports it, after its stop handlers are in place (see :mod:`.startup`). Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
+imports it, after its stop handlers are in place (see :mod:`cell_common.startup`). Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
 
 * action ``planner/plan`` (fixture_msgs/action/PlanLayout): goal product / seed / seeds /
   iterations / init / weights (0 or empty = the node's parameter); feedback phase ("ddpm", "init",
@@ -24,7 +24,7 @@ configuration file loads, the product loads (built-in name or folder: YAML, mesh
 ``layout_file`` parses, names only the product's models and lies on the product. Goals and
 GetLayout requests are checked field by field first (:mod:`.validation`); an invalid goal is
 accepted and aborted at once with ``invalid goal: FIELD = VALUE: REASON`` in ``result.message``.
-A stop request (SIGINT/SIGTERM, :func:`.startup.stop_requested`) ends a running plan at its next
+A stop request (SIGINT/SIGTERM, :func:`cell_common.startup.stop_requested`) ends a running plan at its next
 step, so the process never waits for a plan to finish.
 """
 from __future__ import annotations
@@ -49,7 +49,7 @@ from fixture_msgs.srv import GetLayout
 
 from .conversions import layout_to_msg
 from .errors import ConfigError, FixturePlannerError
-from .startup import one_line, stop_requested
+from cell_common.startup import one_line, stop_requested
 from .validation import (GoalError, check_layout_fits, check_parameters, validate_get_layout,
                          validate_plan_goal)
 

@@ -187,6 +187,10 @@ def test_client_that_exits_or_is_killed_mid_goal_stops_the_operation(procs, ros_
                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
     node = start_node(procs, "-p", "tool:=gripper")
     procs.python(PEER, "sensors", name="sensors").wait_for_line("sensors ready", timeout_s=30)
+    # the bridge must have discovered the sensors' process (its F/T, fixture state and fault) before
+    # a goal can start: "ready" there says only that it publishes
+    node.wait_for_line(r"fixture fault cleared", timeout_s=30)
+    time.sleep(1.0)
     # a long directional load (15 s to its bound); the client goes away 0.3 s into it
     goal = {"kind": "directional", "name": "x-p", "target": [0.0, 0.0, 0.0], "rate": 0.002}
     load = {"phase": "load", "after_s": 0.3}
