@@ -36,8 +36,10 @@ def run_node(make_node: Callable[[], Node], *, args=None, num_threads: int | Non
     try:
         rclpy.init(args=args)
         signals.arm()
-        node = make_node()
+        # the executor before the node: built on a context that a stop signal already shut down,
+        # its __init__ fails half-way and rclpy's Executor.__del__ prints a traceback
         executor = SingleThreadedExecutor() if single_threaded else CellExecutor(num_threads)
+        node = make_node()
         executor.add_node(node)
         try:
             executor.spin()
