@@ -1,12 +1,16 @@
 """cell-ctl: operator commands for a running cell, from a terminal.
 
     cell-ctl stage N [--object NAME] [--wait-s 10]   request a stage; wait for the sequencer's answer
+    cell-ctl fixture-setup [--wait-s 60]           arm the fixture, apply the latched layout, grip
 
 It publishes what `ros2 topic pub --once /cell/stage fixture_msgs/msg/StageRequest
 "{object: screwdriver, stage: N}"` would on a real Jazzy install, stamped, and waits for the
 sequencer's answer on /cell/stage_status (accepted or rejected, carrying that stamp), publishing
 the request again every second until the answer comes. Exit 0: accepted; 1: rejected (the reason
-is printed) or no answer within --wait-s.
+is printed) or no answer within --wait-s. `fixture-setup` is the operator's step before the first
+stage (what the demo does): wait for the planner's /fixture/layout and a fault-free fixture, call
+fixture/arm, apply the layout (fixture/apply_layout), grip (fixture/grip); exit 1 naming the step
+that failed.
 """
 from __future__ import annotations
 
@@ -51,6 +55,26 @@ def publish_stage(obj: str, stage: int, wait_s: float, stop: threading.Event | N
         rclpy.try_shutdown()
 
 
+def fixture_setup(wait_s: float) -> int:
+    from .demo import CellClient
+
+    client = CellClient()
+    try:
+        client.wait_for(lambda: client.layout is not None, wait_s, "the planner's /fixture/layout")
+        client.fixture_ready(wait_s)
+        client.arm_fixture()
+        applied = client.apply_layout(timeout_s=wait_s)
+        gripped = client.grip_all()
+        print(f"cell-ctl: fixture armed, modules at {[round(h, 4) for h in applied.heights]} m, "
+              f"holding {list(gripped.holding)}")
+        return 0
+    except (TimeoutError, RuntimeError) as exc:
+        print(f"cell-ctl: fixture set-up failed: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="cell-ctl", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -60,7 +84,15 @@ def main(argv: list[str] | None = None) -> int:
     stage.add_argument("--object", default="screwdriver", help="product name (default: screwdriver)")
     stage.add_argument("--wait-s", type=float, default=10.0,
                        help="how long to wait for the sequencer's answer [s]")
+    setup = sub.add_parser("fixture-setup", help="arm the fixture, apply the latched layout, grip")
+    setup.add_argument("--wait-s", type=float, default=60.0, help="bound of each step [s]")
     args = parser.parse_args(argv)
+    if args.command == "fixture-setup":
+        try:
+            return fixture_setup(args.wait_s)
+        except KeyboardInterrupt:
+            print("cell-ctl: interrupted during the fixture set-up", file=sys.stderr)
+            return STOPPED_EXIT
     if args.stage < 0:
         parser.error(f"stage must be >= 0, got {args.stage}")
     if not args.wait_s > 0:

@@ -78,3 +78,32 @@ def test_cell_ctl_stops_on_sigterm_as_on_sigint(procs):
         ctl.popen.send_signal(sig)
         assert ctl.popen.wait(20) == 130
         assert "interrupted" in ctl.output and "Traceback" not in ctl.output
+
+
+LAYOUT_PUBLISHER = textwrap.dedent('''
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from fixture_msgs.msg import BalloonHand, FixtureLayout
+    rclpy.init(); node = rclpy.create_node("layout_publisher")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pub = node.create_publisher(FixtureLayout, "/fixture/layout", latched)
+    msg = FixtureLayout(product="screwdriver")
+    for i, (x, y) in enumerate([(0.02, -0.1), (0.02, 0.0), (0.14, 0.0)], start=1):
+        hand = BalloonHand(id=i, model="SGB40"); hand.position.x, hand.position.y, hand.position.z = x, y, 0.0
+        msg.hands.append(hand)
+    pub.publish(msg)
+    print("PUBLISHED", flush=True)
+    while True: rclpy.spin_once(node, timeout_sec=0.1)
+''')
+
+
+def test_cell_ctl_fixture_setup_arms_applies_and_grips(procs):
+    """The operator's step before the first stage, by hand: with the fixture supervisor (its own
+    simulated devices) and a latched layout, `cell-ctl fixture-setup` ends with every hand holding."""
+    fixture = procs.python("-m", "balloon_hand_io.balloon_hand_io_node", name="balloon_hand_io")
+    fixture.wait_for_line("balloon_hand_io ready", timeout_s=60)
+    procs.python("-c", LAYOUT_PUBLISHER, name="layout").wait_for_line("PUBLISHED", timeout_s=30)
+    ctl = procs.python("-m", "cell_bringup.cell_ctl", "fixture-setup", "--wait-s", "30", name="cell-ctl")
+    assert ctl.popen.wait(90) == 0, ctl.output
+    assert "holding [True, True, True]" in ctl.output
+    assert "fixture/arm" in fixture.output
