@@ -109,28 +109,33 @@ class RosClient:
                     raise TimeoutError(f"no matching message; last: {store[-1:]}")
                 self._cond.wait(0.1)
 
-    @staticmethod
-    def _done(future, timeout_s):
-        return wait_for_future(future, timeout_s, "an answer")
+    # Bounds for answers, not for the behaviour under test: on a 2-core machine running the whole
+    # suite (load 5 and more) a goal response took over 10 s, so they are generous and named.
+    ANSWER_TIMEOUT_S = 30.0
 
-    def goal(self, client, goal, timeout_s=10.0):
-        assert client.wait_for_server(timeout_sec=10.0)
+    @staticmethod
+    def _done(future, timeout_s, what):
+        return wait_for_future(future, timeout_s, what)
+
+    def goal(self, client, goal, timeout_s=ANSWER_TIMEOUT_S):
+        name = type(goal).__name__.removesuffix("_Goal")
+        assert client.wait_for_server(timeout_sec=self.ANSWER_TIMEOUT_S)
         feedback = []
         handle = self._done(client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback)),
-                            timeout_s)
+                            timeout_s, f"the {name} goal response")
         assert handle.accepted
-        result = self._done(handle.get_result_async(), timeout_s)
+        result = self._done(handle.get_result_async(), timeout_s, f"the {name} result")
         return result.result, feedback
 
     def reset_faults(self):
         from std_srvs.srv import Trigger
-        assert self.reset.wait_for_service(timeout_sec=10.0)
-        return self._done(self.reset.call_async(Trigger.Request()), 10.0)
+        assert self.reset.wait_for_service(timeout_sec=self.ANSWER_TIMEOUT_S)
+        return self._done(self.reset.call_async(Trigger.Request()), self.ANSWER_TIMEOUT_S, "the reset_faults answer")
 
     def arm(self, on=True):
         from std_srvs.srv import SetBool
-        assert self.arm_client.wait_for_service(timeout_sec=10.0)
-        response = self._done(self.arm_client.call_async(SetBool.Request(data=on)), 10.0)
+        assert self.arm_client.wait_for_service(timeout_sec=self.ANSWER_TIMEOUT_S)
+        response = self._done(self.arm_client.call_async(SetBool.Request(data=on)), self.ANSWER_TIMEOUT_S, "the arm answer")
         assert response.success, response.message
         return response
 
