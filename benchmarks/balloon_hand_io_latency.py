@@ -110,7 +110,7 @@ def run_udp(config, args) -> dict[str, list[float]]:
 
 def run_ros(config, args) -> dict[str, list[float]]:
     import rclpy
-    from rclpy.action import ActionClient
+    from cell_common.action_client import ActionClient
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 

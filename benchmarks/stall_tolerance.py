@@ -7,6 +7,9 @@ process, the demo's exit code, its failed trials and, for each failure, the paus
 before its result (a trial with its repositioning takes up to about that long). Only processes this script started (the demo's children) are paused.
 
 Run: tools/isolated .venv/bin/python benchmarks/stall_tolerance.py [--pause-s 0.4 0.6] [--seed 1]
+     [--target cell_twin] [--max-pauses 1] [--start-s 25]
+(`--target` pauses only the process of that name, `--max-pauses` stops pausing after that many,
+`--start-s` is when pausing starts: together they reproduce one pause of one node at one moment.)
 """
 from __future__ import annotations
 
@@ -22,6 +25,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+STAGE = re.compile(r"stage (\d+)")
 FAILED = re.compile(r"^\[demo (\d\d:\d\d:\d\d)\] .*?(\S+ #\d+): failed: (.*)$")
 
 
@@ -32,12 +36,22 @@ def _children(pid: int) -> list[int]:
         return []
 
 
+def _stage_now(log_path: Path) -> str:
+    """The stage the demo's newest line speaks of (where a pause fell)."""
+    for line in reversed(log_path.read_text(errors="replace").splitlines()):
+        m = STAGE.search(line)
+        if m:
+            return f"stage {m.group(1)}"
+    return "before stage 0"
+
+
 def _name(pid: int) -> str:
     argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
     return os.path.basename((argv[1] if len(argv) > 1 and argv[1] else argv[0]).decode())
 
 
-def run(pause_s: float, seed: int, out: Path) -> dict:
+def run(pause_s: float, seed: int, out: Path, target: str | None = None, max_pauses: int | None = None,
+        start_s: float = 25.0) -> dict:
     log_path = out / "demo.log"
     with open(log_path, "w") as log:
         demo = subprocess.Popen([sys.executable, "-m", "cell_bringup.demo", "--quick", "--out", str(out),
@@ -48,18 +62,26 @@ def run(pause_s: float, seed: int, out: Path) -> dict:
     start = time.monotonic()
     try:
         while demo.poll() is None:
-            time.sleep(0.5 if time.monotonic() - start < 25 else rng.uniform(1.0, 3.0))
-            kids = _children(demo.pid) if time.monotonic() - start >= 25 else []
+            time.sleep(0.5 if time.monotonic() - start < start_s else rng.uniform(1.0, 3.0))
+            done = max_pauses is not None and len(pauses) >= max_pauses
+            kids = _children(demo.pid) if time.monotonic() - start >= start_s and not done else []
+            try:
+                kids = [(k, _name(k)) for k in kids]
+            except (OSError, IndexError):
+                continue                                  # one just ended
+            kids = [(k, n) for k, n in kids if target is None or n == target]
             if not kids:
                 continue
-            victim = rng.choice(kids)
+            victim, name = rng.choice(kids)
             try:
-                name = _name(victim)
                 os.kill(victim, signal.SIGSTOP)
-            except (OSError, IndexError):
+            except OSError:
                 continue                                  # it just ended
             try:
                 pauses.append((time.time(), name))
+                if max_pauses is not None:
+                    print(f"  paused {name} for {pause_s:.2f} s at {time.monotonic() - start:.1f} s "
+                          f"({_stage_now(log_path)})", flush=True)
                 time.sleep(pause_s)
             finally:
                 try:
@@ -87,13 +109,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--pause-s", type=float, nargs="+", default=[0.4, 0.6])
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--target", help="pause only the process of this name (e.g. cell_twin)")
+    parser.add_argument("--max-pauses", type=int, help="stop pausing after this many pauses")
+    parser.add_argument("--start-s", type=float, default=25.0, help="seconds into the demo when pausing starts")
     args = parser.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix="stall_tolerance_")          # kept: the node logs explain failures
     for pause in args.pause_s:
         out = Path(tmp) / f"pause_{pause}"
         out.mkdir()
         print(f"== pauses of {pause:.2f} s (seed {args.seed})", flush=True)
-        r = run(pause, args.seed, out)
+        r = run(pause, args.seed, out, args.target, args.max_pauses, args.start_s)
         hits = ", ".join(f"{n} {c}" for n, c in sorted(r["pauses"].items()))
         print(f"demo exit {r['rc']} after {r['wall_s']:.0f} s; {sum(r['pauses'].values())} pauses ({hits}); "
               f"{len(r['failures'])} failed trial(s)")

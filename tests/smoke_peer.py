@@ -11,11 +11,13 @@ import sys
 import time
 
 import rclpy
-from rclpy.action import ActionClient, ActionServer
+from rclpy.action import ActionServer
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from cell_common.action_client import ActionClient
 
 from fixture_msgs.action import PlanLayout
 from fixture_msgs.msg import BalloonHand, FixtureLayout

@@ -41,7 +41,7 @@ def _inject(*args: str) -> str:
 
 def can_node_silent(out: Path) -> Row:
     import rclpy
-    from rclpy.action import ActionClient
+    from cell_common.action_client import ActionClient
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Bool

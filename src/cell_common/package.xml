@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>   <!-- executor_check -->
+  <test_depend>fixture_msgs</test_depend>   <!-- test_action_client: an action to race on -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -39,7 +39,7 @@ class RosClient:
 
     def __init__(self):
         import rclpy
-        from rclpy.action import ActionClient
+        from cell_common.action_client import ActionClient
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

@@ -18,7 +18,7 @@ import time
 from builtin_interfaces.msg import Time
 from cell_common.futures import PROGRESS_S, wait_for_future
 from cell_common.node_main import run_node
-from rclpy.action import ActionClient
+from cell_common.action_client import ActionClient
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

@@ -48,7 +48,7 @@ class CellClient:
 
     def __init__(self):
         import rclpy
-        from rclpy.action import ActionClient
+        from cell_common.action_client import ActionClient
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import String
 

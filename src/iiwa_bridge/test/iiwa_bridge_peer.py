@@ -26,7 +26,7 @@ from cell_common.futures import wait_for_future
 from fixture_msgs.action import RunOperation
 from fixture_msgs.msg import FixtureFault, FixtureState, HandState
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rclpy.action import ActionClient
+from cell_common.action_client import ActionClient
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
