@@ -117,6 +117,13 @@ class Cell:
         thread.start()
         return thread
 
+    def run_stage_outcome(self, stage: int) -> tuple[str, int]:
+        """Run ``stage`` to its end: its final state ("done", or what went wrong) and its number
+        of failed trials (-1 where the stage never reported one)."""
+        self.start_stage(stage).join(300)
+        last = self.statuses[-1]
+        return getattr(last, "state", str(last)), getattr(last, "trials_failed", -1)
+
     def wait_marker(self, name: str, timeout_s: float = 120.0):
         deadline = time.monotonic() + timeout_s
         with self._marker_event:
@@ -138,12 +145,8 @@ class Cell:
 
     def release_holding(self) -> str:
         """The explicit release of a held product (the fixture armed, the arm idle)."""
-        c = self.client
-        c.arm_fixture()
-        result = c._result(c.grip, c.Grip.Goal(grip=False, release_holding=True), 30.0, "fixture/grip release")
-        if not result.success:
-            raise RuntimeError(f"release refused: {result.message}")
-        return result.message
+        self.client.arm_fixture()
+        return self.client.release_holding()
 
     def holding(self) -> list[bool]:
         return [h.holding for h in self.state.hands] if self.state is not None else []
@@ -221,10 +224,7 @@ def case_kill(cell: Cell, name: str) -> Row:
             # trial repositions, re-grips and clears the faults of stage 0's last directional
             # test (which ends in a loss of support) as every trial does
             c.arm_fixture()
-        cell.start_stage(1).join(300)
-        after = cell.statuses[-1]
-        resumed = getattr(after, "state", str(after))
-        resumed_failed = getattr(after, "trials_failed", -1)
+        resumed, resumed_failed = cell.run_stage_outcome(1)
     except Exception as exc:  # noqa: BLE001
         resumed, resumed_failed = f"not resumed: {exc}", -1
     row.failures = cell.stage_failures()[seq_lines_before:]
@@ -257,10 +257,7 @@ def case_twin_restart(cell: Cell) -> Row:
         after_release = cell.reset_faults()
         c.apply_layout()
         c.grip_all()
-        cell.start_stage(1).join(300)
-        stage1 = cell.statuses[-1]
-        outcome = getattr(stage1, "state", str(stage1))
-        failed = getattr(stage1, "trials_failed", -1)
+        outcome, failed = cell.run_stage_outcome(1)
     except Exception as exc:  # noqa: BLE001
         released, after_release, outcome, failed = "", "", f"not resumed: {exc}", -1
     row.failures = [f for f in cell.stage_failures() if f.startswith("dis-2")]

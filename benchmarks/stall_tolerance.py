@@ -7,9 +7,10 @@ process, the demo's exit code, its failed trials and, for each failure, the paus
 before its result (a trial with its repositioning takes up to about that long). Only processes this script started (the demo's children) are paused.
 
 Run: tools/isolated .venv/bin/python benchmarks/stall_tolerance.py [--pause-s 0.4 0.6] [--seed 1]
-     [--target cell_twin] [--max-pauses 1] [--start-s 25]
+     [--target cell_twin] [--max-pauses 1] [--start-s 25] [--after 'stage 0 \(intact\)']
 (`--target` pauses only the process of that name, `--max-pauses` stops pausing after that many,
-`--start-s` is when pausing starts: together they reproduce one pause of one node at one moment.)
+`--start-s` is when pausing starts, counted from the first demo line matching `--after` if given:
+together they reproduce one pause of one node at one moment.)
 """
 from __future__ import annotations
 
@@ -51,7 +52,7 @@ def _name(pid: int) -> str:
 
 
 def run(pause_s: float, seed: int, out: Path, target: str | None = None, max_pauses: int | None = None,
-        start_s: float = 25.0) -> dict:
+        start_s: float = 25.0, after: str | None = None) -> dict:
     log_path = out / "demo.log"
     with open(log_path, "w") as log:
         demo = subprocess.Popen([sys.executable, "-m", "cell_bringup.demo", "--quick", "--out", str(out),
@@ -59,9 +60,15 @@ def run(pause_s: float, seed: int, out: Path, target: str | None = None, max_pau
                                 start_new_session=True)
     rng = random.Random(seed)
     pauses: list[tuple[float, str]] = []          # (wall time, process name)
-    start = time.monotonic()
+    start = t0 = time.monotonic()
+    armed = after is None
     try:
         while demo.poll() is None:
+            if not armed:
+                time.sleep(0.2)
+                if re.search(after, log_path.read_text(errors="replace")):
+                    armed, start = True, time.monotonic()
+                continue
             time.sleep(0.5 if time.monotonic() - start < start_s else rng.uniform(1.0, 3.0))
             done = max_pauses is not None and len(pauses) >= max_pauses
             kids = _children(demo.pid) if time.monotonic() - start >= start_s and not done else []
@@ -102,7 +109,7 @@ def run(pause_s: float, seed: int, out: Path, target: str | None = None, max_pau
         recent = [f"{n} at -{t + 1.0 - tp:.1f} s" for tp, n in pauses if t - 8.0 <= tp <= t + 1.0]
         failures.append((m.group(2), m.group(3), recent))
     return {"rc": demo.returncode, "pauses": Counter(n for _, n in pauses), "failures": failures,
-            "wall_s": time.monotonic() - start, "log": log_path}
+            "wall_s": time.monotonic() - t0, "log": log_path}
 
 
 def main(argv=None) -> int:
@@ -112,13 +119,14 @@ def main(argv=None) -> int:
     parser.add_argument("--target", help="pause only the process of this name (e.g. cell_twin)")
     parser.add_argument("--max-pauses", type=int, help="stop pausing after this many pauses")
     parser.add_argument("--start-s", type=float, default=25.0, help="seconds into the demo when pausing starts")
+    parser.add_argument("--after", help="count --start-s from the first demo log line matching this regex")
     args = parser.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix="stall_tolerance_")          # kept: the node logs explain failures
-    for pause in args.pause_s:
-        out = Path(tmp) / f"pause_{pause}"
+    for i, pause in enumerate(args.pause_s):
+        out = Path(tmp) / f"run{i}_pause_{pause}"
         out.mkdir()
         print(f"== pauses of {pause:.2f} s (seed {args.seed})", flush=True)
-        r = run(pause, args.seed, out, args.target, args.max_pauses, args.start_s)
+        r = run(pause, args.seed, out, args.target, args.max_pauses, args.start_s, args.after)
         hits = ", ".join(f"{n} {c}" for n, c in sorted(r["pauses"].items()))
         print(f"demo exit {r['rc']} after {r['wall_s']:.0f} s; {sum(r['pauses'].values())} pauses ({hits}); "
               f"{len(r['failures'])} failed trial(s)")

@@ -181,6 +181,14 @@ class CellClient:
             raise RuntimeError(f"grip failed: {result.message}")
         return result
 
+    def release_holding(self, timeout_s=30.0) -> str:
+        """The explicit release of a held product (the fixture armed, the arm idle)."""
+        result = self._result(self.grip, self.Grip.Goal(grip=False, release_holding=True), timeout_s,
+                              "fixture/grip release")
+        if not result.success:
+            raise RuntimeError(f"release refused: {result.message}")
+        return result.message
+
     def run_stage(self, product: str, stage: int, timeout_s: float):
         """What `cell-ctl stage N` does, then wait for the stage's end: the request is repeated
         until the sequencer answers it; a rejection raises with its reason."""

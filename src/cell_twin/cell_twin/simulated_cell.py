@@ -126,6 +126,7 @@ class SimulatedCell:
         self._press_point: Optional[np.ndarray] = None
         self._grasped = False
         self.lag_s = 0.0
+        self._events_logged = 0
 
     # ------------------------------------------------------------------ life cycle
     def start(self) -> "SimulatedCell":
@@ -209,6 +210,7 @@ class SimulatedCell:
         for h, s in zip(hands, twin.sealed()):
             self.fixture.set_sealed(h.id, s)
         self.twin, self.stage, self._layout = twin, stage, layout
+        self._events_logged = 0
         self._press_point, self._grasped = None, False
         twin.reset_reference()
         return (f"stage {stage} ({self.stages[stage].name}) placed"
@@ -246,6 +248,7 @@ class SimulatedCell:
                 n = min(n, self.config.max_steps_per_period)
                 if n:
                     twin.step(n)
+                    self._log_events(twin)
                 force, torque = twin.sensor_wrench()
                 self.emulator.set_wrench(force, torque)
                 self._publish_support(twin)
@@ -257,6 +260,15 @@ class SimulatedCell:
                 self.lag_s = -delay
                 if delay < -0.5:  # far behind: do not try to catch up
                     next_t = time.monotonic()
+
+    def _log_events(self, twin: CellTwin) -> None:
+        """Say when the grasp lets go or the component's attachment breaks: a trial's verdict
+        ("no separation", a pull over its limit) is read against these."""
+        for ev in twin.events[self._events_logged:]:
+            if ev.kind in ("grip-detach", "attach-break"):
+                force = "" if ev.wrench is None else f", force {np.round(ev.wrench[:3], 1).tolist()} N"
+                log.info("twin t=%.3f s: %s (%s)%s", ev.time_s, ev.kind, ev.reason, force)
+        self._events_logged = len(twin.events)
 
     def _couple_valves(self, twin: CellTwin) -> None:
         hands = self.fixture.snapshot().hands
@@ -275,8 +287,11 @@ class SimulatedCell:
         if grip_force > self.config.grip_force_threshold_n:
             twin.set_tool_pose(gripper.translation, _rot_to_quat_wxyz(gripper.rotation))
             if not self._grasped:
-                twin.grasp(self._grasp_target(twin, gripper.translation))
+                target = self._grasp_target(twin, gripper.translation)
+                twin.grasp(target)
                 self._grasped = True
+                log.info("Hand-E closed (%.1f N): grasped the %s at %s m", grip_force, target,
+                         np.round(gripper.translation, 4).tolist())
         else:
             if self._grasped:
                 carried_away = twin.grasped == "component" and not twin.component_attached
