@@ -19,6 +19,7 @@ ahead of Optuna TPE on both measures.
 Usage:
     .venv/bin/python benchmarks/planner_compare.py [--seeds 0 1 2 3 4] [--products screwdriver shaver]
         [--methods planner planner-random optuna-tpe random random-total] [--jobs 2] [--json out.json]
+        [--config planner.yaml] [--budget 500 1000]
 """
 import argparse
 import json
@@ -32,11 +33,11 @@ import numpy as np
 BUDGET_SEEDS, BUDGET_ITER = 500, 1000
 
 
-def _space(product):
-    from fixture_planner_node.physics.evaluator import get_evaluator
-    from fixture_planner_node.search.candidates import CandidateSpace
+def _space(product, config=None):
+    from fixture_planner_node.resolve import load_evaluator
+    from fixture_planner_node.search import CandidateSpace
 
-    ev = get_evaluator(product)
+    ev = load_evaluator(product, config)
     return ev, CandidateSpace(ev)
 
 
@@ -50,14 +51,14 @@ def run_one(job):
     import torch
 
     torch.set_num_threads(1)
-    method, product, seed, n_total = job
+    method, product, seed, n_total, config, (n_seeds, n_iter) = job
     t0 = time.perf_counter()
     out = {"method": method, "product": product, "seed": seed}
     if method in ("planner", "planner-random"):
         from fixture_planner_node.search import plan
 
-        res = plan(product, seed=seed, init="ddpm" if method == "planner" else "random",
-                   seeds=BUDGET_SEEDS, iterations=BUDGET_ITER)
+        ev, _ = _space(product, config)
+        res = plan(ev, seed=seed, init="ddpm" if method == "planner" else "random", seeds=n_seeds, iterations=n_iter)
         a = res.archive
         rows = np.concatenate([res.seed_rows, res.bo_rows])
         feas = a.all_feasible[rows]
@@ -70,7 +71,7 @@ def run_one(job):
         import optuna
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
-        ev, space = _space(product)
+        ev, space = _space(product, config)
         lo, hi = ev.domain_bounds
         rec = {"idx": [], "m": [], "J": [], "f": []}
 
@@ -85,11 +86,11 @@ def run_one(job):
 
         study = optuna.create_study(direction="maximize",
                                     sampler=optuna.samplers.TPESampler(seed=seed, multivariate=True))
-        study.optimize(objective, n_trials=BUDGET_SEEDS + BUDGET_ITER)
+        study.optimize(objective, n_trials=n_seeds + n_iter)
         out.update(_summary(space, np.array(rec["idx"]), np.array(rec["m"]), np.array(rec["J"]), np.array(rec["f"])))
     elif method in ("random", "random-total"):
-        ev, space = _space(product)
-        n = BUDGET_SEEDS + BUDGET_ITER if method == "random" else int(n_total)
+        ev, space = _space(product, config)
+        n = n_seeds + n_iter if method == "random" else int(n_total)
         rng = np.random.default_rng(seed)
         idx, models = space.sample(rng, n)
         res = ev.evaluate_batch(space.positions(idx), models)
@@ -105,10 +106,15 @@ def main() -> int:
     ap.add_argument("--methods", nargs="+", default=["planner", "planner-random", "optuna-tpe", "random", "random-total"])
     ap.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--config", default=None, help="planner configuration YAML (default: the packaged one)")
+    ap.add_argument("--budget", nargs=2, type=int, default=[BUDGET_SEEDS, BUDGET_ITER], metavar=("SEEDS", "ITER"),
+                    help=f"BO seeds and iterations per run (default {BUDGET_SEEDS} {BUDGET_ITER})")
     args = ap.parse_args()
-    print(f"cpus: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}; budget {BUDGET_SEEDS} + {BUDGET_ITER} "
+    budget = tuple(args.budget)
+    print(f"cpus: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}; budget {budget[0]} + {budget[1]} "
           f"evaluated layouts per method and run", flush=True)
-    first = [(m, p, s, 0) for m in args.methods if m != "random-total" for p in args.products for s in args.seeds]
+    first = [(m, p, s, 0, args.config, budget) for m in args.methods if m != "random-total" for p in args.products
+             for s in args.seeds]
     results = []
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         for r in pool.map(run_one, first):
@@ -126,7 +132,7 @@ def main() -> int:
         for p in args.products:
             for s in args.seeds:
                 if (p, s) in job_total:
-                    r = run_one(("random-total", p, s, job_total[(p, s)]))
+                    r = run_one(("random-total", p, s, job_total[(p, s)], args.config, budget))
                     results.append(r)
                     print(f"  {'random-total':15s} {p:12s} seed {s}: n {r['n']}, unique feasible {r['unique_feasible']:5d}  "
                           f"best J {r['best_J']:.4f}  ({r['wall_s']:.0f} s)", flush=True)

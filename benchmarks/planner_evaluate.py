@@ -20,7 +20,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fixture_planner_node.physics.evaluator import Evaluator  # noqa: E402
+from fixture_planner_node.resolve import load_evaluator  # noqa: E402
 
 
 def main() -> int:
@@ -38,7 +38,7 @@ def main() -> int:
           f"threads=1, {pinned}, N={args.n}, repeats={args.repeats}")
     for name in args.products:
         t0 = time.perf_counter()
-        ev = Evaluator(name)
+        ev = load_evaluator(name)
         prep = time.perf_counter() - t0
         rng = np.random.default_rng(0)
         pos = ev.sample_domain(rng, args.n)

@@ -6,7 +6,7 @@ Target: under 3 minutes per product on the 2-core development machine.
 
 Usage:
     .venv/bin/python benchmarks/planner_plan_time.py [--products screwdriver shaver] [--seed 0]
-        [--init ddpm] [--blas-threads N]
+        [--init ddpm] [--blas-threads N] [--config planner.yaml]
 """
 import os
 import sys
@@ -28,9 +28,10 @@ def main() -> int:
     ap.add_argument("--init", default="ddpm", choices=("ddpm", "random"))
     ap.add_argument("--blas-threads", default=None, help="BLAS threads (default: the library default)")
     ap.add_argument("--json", default=None, help="also write the figures as JSON")
+    ap.add_argument("--config", default=None, help="planner configuration YAML (default: the packaged one)")
     args = ap.parse_args()
 
-    from fixture_planner_node.physics.evaluator import get_evaluator
+    from fixture_planner_node.resolve import load_evaluator
     from fixture_planner_node.search import plan
 
     print(f"cpus: {os.cpu_count()}, load average: {', '.join(f'{x:.2f}' for x in os.getloadavg())}, "
@@ -38,10 +39,10 @@ def main() -> int:
     rows = []
     for prod in args.products:
         t0 = time.perf_counter()
-        get_evaluator(prod)
+        ev = load_evaluator(prod, args.config)
         t_prep = time.perf_counter() - t0
         t0 = time.perf_counter()
-        res = plan(prod, seed=args.seed, init=args.init)
+        res = plan(ev, seed=args.seed, init=args.init)
         wall = time.perf_counter() - t0
         t = res.timings_s
         st = res.statistics

@@ -13,6 +13,7 @@ Target: within 2 %.
 
 Usage:
     .venv/bin/python benchmarks/planner_regret.py [--products screwdriver shaver] [--pitch 0.010] [--seed 0]
+        [--config planner.yaml]
 """
 import argparse
 import math
@@ -24,7 +25,7 @@ import numpy as np
 
 
 def exhaustive(ev, space, pitch, chunk=200_000):
-    from fixture_planner_node.search.ddpm import model_combinations
+    from fixture_planner_node.search.initialisation.ddpm import model_combinations
 
     g = ev.domain_points
     on = (np.abs(np.round(g[:, 0] / pitch) * pitch - g[:, 0]) < 1e-6) & (np.abs(np.round(g[:, 1] / pitch) * pitch - g[:, 1]) < 1e-6)
@@ -63,23 +64,23 @@ def main() -> int:
     ap.add_argument("--products", nargs="+", default=["screwdriver", "shaver"])
     ap.add_argument("--pitch", type=float, default=0.010, help="grid pitch [m]")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--config", default=None, help="planner configuration YAML (default: the packaged one)")
     args = ap.parse_args()
     import torch
 
     torch.set_num_threads(1)
-    from fixture_planner_node.physics.evaluator import get_evaluator
-    from fixture_planner_node.search import plan
-    from fixture_planner_node.search.candidates import CandidateSpace
+    from fixture_planner_node.resolve import load_evaluator
+    from fixture_planner_node.search import CandidateSpace, plan
 
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}; grid pitch {args.pitch * 1e3:.0f} mm")
     for prod in args.products:
-        ev = get_evaluator(prod)
+        ev = load_evaluator(prod, args.config)
         space = CandidateSpace(ev)
         t0 = time.perf_counter()
         ex = exhaustive(ev, space, args.pitch)
         t_ex = time.perf_counter() - t0
         t0 = time.perf_counter()
-        res = plan(prod, seed=args.seed)
+        res = plan(ev, seed=args.seed)
         t_pl = time.perf_counter() - t0
         jp = res.layout["J"] if res.success else float("nan")
         regret = (ex["best_J"] - jp) / ex["best_J"]

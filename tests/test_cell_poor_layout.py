@@ -9,8 +9,8 @@ import pytest
 from cell_twin import CellTwin, hands_from_layout
 from cell_twin.experiments import screw_press
 from cell_twin.simulated_cell import stage_specs, twin_geometry
-from fixture_planner_node.physics import get_evaluator
 from fixture_planner_node.products.loader import load_product
+from fixture_planner_node.resolve import load_evaluator
 from iiwa_bridge.config import load_cell_geometry
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,7 +28,7 @@ def product():
 
 
 def _evaluate(layout):
-    ev = get_evaluator("screwdriver")
+    ev = load_evaluator("screwdriver")
     pos = np.array([h["position"] for h in layout["hands"]])
     models = np.array([ev.models.names.index(h["model"]) for h in layout["hands"]])
     return ev.evaluate_layout(pos, models).to_dict()

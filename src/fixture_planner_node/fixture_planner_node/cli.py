@@ -6,6 +6,9 @@ Subcommands: ``products`` (list built-in products), ``evaluate`` (score a layout
 to that list (or calling :func:`register`) before :func:`main` runs. A subcommand's handler returns
 the exit code; :class:`FixturePlannerError` is printed as ``fixture-planner: error: ...`` with exit
 code 2, never as a traceback.
+
+``--product`` and ``--config`` are resolved here, once per command, by
+:func:`fixture_planner_node.resolve.load_evaluator`; everything below takes the evaluator.
 """
 from __future__ import annotations
 
@@ -93,9 +96,9 @@ def format_report(rep, verbose: bool = False) -> str:
 
 def _run_evaluate(args) -> int:
     from .layout_io import read_layout
-    from .physics.evaluator import get_evaluator
+    from .resolve import load_evaluator
 
-    ev = get_evaluator(args.product, args.config)
+    ev = load_evaluator(args.product, args.config)
     lay = read_layout(args.layout)
     models = lay.model_indices(ev.models.names)
     rep = ev.evaluate_layout(lay.positions, models, weights=args.weights, hand_ids=lay.ids)
@@ -124,10 +127,10 @@ def add_evaluate(sub) -> None:
 # ------------------------------------------------------------------------- show
 def _run_show(args) -> int:
     from .layout_io import read_layout
-    from .physics.evaluator import get_evaluator
     from .plotting import draw_stage
+    from .resolve import load_evaluator
 
-    ev = get_evaluator(args.product, args.config)
+    ev = load_evaluator(args.product, args.config)
     if not 0 <= args.stage < ev.n_stages:
         raise FixturePlannerError(f"--stage {args.stage}: the product {ev.product.name} has stages 0..{ev.n_stages - 1}")
     pos = models = None

@@ -4,6 +4,9 @@ Registered by :func:`add_plan` (discovered by :mod:`.cli`). Progress bars (tqdm,
 to stderr when it is a terminal, unless ``--quiet``. Exit codes: 0 = an all-stage-feasible layout
 was written, 1 = none exists (the report names the blocking stage and check; nothing is written to
 ``--out``), 2 = bad input, 130 = interrupted.
+
+Each handler resolves ``--product`` and ``--config`` once (:func:`_evaluator`) and hands the
+evaluator (its ``config.search`` is the search configuration) to the search.
 """
 from __future__ import annotations
 
@@ -59,6 +62,13 @@ def _common(p) -> None:
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
 
 
+def _evaluator(args):
+    """The evaluator of ``--product`` under ``--config``: the one place the command resolves names."""
+    from .resolve import load_evaluator
+
+    return load_evaluator(args.product, args.config)
+
+
 def _check_budget(args) -> None:
     if args.seeds is not None and args.seeds < 1:
         raise FixturePlannerError(f"--seeds: must be >= 1 (got {args.seeds})")
@@ -68,16 +78,17 @@ def _check_budget(args) -> None:
 
 # ------------------------------------------------------------------------- plan
 def _run_plan(args) -> int:
-    from .search.planner import plan
+    from .search import plan
 
     _check_budget(args)
     out = Path(args.out)
     if out.parent and not out.parent.exists():
         raise FixturePlannerError(f"--out {out}: folder {out.parent} does not exist")
+    ev = _evaluator(args)
     bars = _bars(args)
     try:
-        res = plan(args.product, seed=args.seed, init=args.init, seeds=args.seeds, iterations=args.iterations,
-                   weights=args.weights, config=args.config, progress=bars)
+        res = plan(ev, seed=args.seed, init=args.init, seeds=args.seeds, iterations=args.iterations,
+                   weights=args.weights, progress=bars)
     finally:
         bars.close()
     st = res.statistics
@@ -91,7 +102,7 @@ def _run_plan(args) -> int:
               f"{st['r_feas_trimmed']:.3f}, v {st['v_trimmed']:.3f}, J trimmed {st['J_trimmed']:.3f}, J top-"
               f"{st['top_n']} {st['J_top']:.4f}, unique all-stage-feasible {st['unique_all_feasible']}")
     if args.plots:
-        from .search.plots import write_plots
+        from .search.reporting.plots import write_plots
 
         try:
             for p in write_plots(res, args.plots):
@@ -118,14 +129,16 @@ def _run_plan(args) -> int:
 
 # ------------------------------------------------------------------------- ablations
 def _run_ablate_weights(args) -> int:
-    from .search.ablations import format_weight_table, weight_ablation
+    from .search import weight_ablation
+    from .search.reporting import format_weight_table
 
     _check_budget(args)
     presets = [p.strip() for p in args.presets.split(",")] if args.presets else None
+    ev = _evaluator(args)
     bars = _bars(args)
     try:
-        rows = weight_ablation(args.product, seed=args.seed, presets=presets, seeds=args.seeds,
-                               iterations=args.iterations, config=args.config, progress=bars)
+        rows = weight_ablation(ev, seed=args.seed, presets=presets, seeds=args.seeds, iterations=args.iterations,
+                               progress=bars)
     finally:
         bars.close()
     S = len(rows[0]["statistics"]["Q_trimmed"]) if rows else 0
@@ -136,13 +149,15 @@ def _run_ablate_weights(args) -> int:
 
 
 def _run_ablate_init(args) -> int:
-    from .search.ablations import format_init_table, init_ablation
+    from .search import init_ablation
+    from .search.reporting import format_init_table
 
     _check_budget(args)
+    ev = _evaluator(args)
     bars = _bars(args)
     try:
-        rows = init_ablation(args.product, seed=args.seed, weights=args.weights, seeds=args.seeds,
-                             iterations=args.iterations, config=args.config, progress=bars)
+        rows = init_ablation(ev, seed=args.seed, weights=args.weights, seeds=args.seeds, iterations=args.iterations,
+                             progress=bars)
     finally:
         bars.close()
     print(format_init_table(rows, len(rows[0]["statistics"]["Q_trimmed"])))

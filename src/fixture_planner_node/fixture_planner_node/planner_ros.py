@@ -75,8 +75,8 @@ class PlannerNode(Node):
         self.declare_parameter("frame_id", "object")
         self.declare_parameter("feedback_period_s", 0.1)
         check_parameters({p: self.get_parameter(p).value for p in CHECKED if p != "weights"})
-        self._config = self._load_config()
-        self._presets = tuple(self._config.objective.presets)
+        self._evaluators = self._make_evaluators()
+        self._presets = tuple(self._evaluators.config.objective.presets)
         check_parameters({"weights": self.get_parameter("weights").value}, self._presets)
         self._evaluator = self._load_product(self.get_parameter("product").value)
         self.add_on_set_parameters_callback(self._validate)
@@ -106,23 +106,23 @@ class PlannerNode(Node):
             raise KeyboardInterrupt("stop requested during start-up")
 
     # ------------------------------------------------------------------ parameters
-    def _load_config(self):
-        """The configuration file (``config_file`` or the packaged one), validated at start-up."""
-        from .config import load_config
+    def _make_evaluators(self):
+        """The node's evaluators under the configuration file (``config_file`` or the packaged one),
+        read and validated once, at start-up: an explicit cache owned by this node."""
+        from .resolve import EvaluatorCache
 
         path = self._param("config_file")
         try:
-            return load_config(path or None)
+            return EvaluatorCache(path or None)
         except FixturePlannerError as exc:
             raise ConfigError(f"parameter config_file = {path!r}: {one_line(exc)}") from None
 
     def _load_product(self, product: str):
-        """The product's evaluator (YAML, meshes, surface model), cached for the plans; a product
-        that does not exist or is broken is a bad configuration, not a plan that fails later."""
-        from .physics.evaluator import get_evaluator
-
+        """The product's evaluator (YAML, meshes, surface model), kept in the node's cache for the
+        plans; a product that does not exist or is broken is a bad configuration, not a plan that
+        fails later."""
         try:
-            return get_evaluator(product, self._param("config_file") or None)
+            return self._evaluators.get(product)
         except FixturePlannerError as exc:
             raise ConfigError(f"parameter product = {product!r}: {one_line(exc)}") from None
 
@@ -182,16 +182,14 @@ class PlannerNode(Node):
         def stop() -> bool:
             return self._stopping() or (should_stop is not None and should_stop())
 
-        return plan(product, seed=seed, init=init, seeds=seeds, iterations=iterations, weights=weights,
-                    config=self._param("config_file") or None, progress=feedback, should_stop=stop)
+        return plan(self._evaluators.get(product), seed=seed, init=init, seeds=seeds, iterations=iterations,
+                    weights=weights, progress=feedback, should_stop=stop)
 
     def _goal_defaults(self) -> Dict[str, Any]:
         return {n: self._param(n) for n in ("product", "seeds", "iterations", "init", "weights")}
 
     def _check_product(self, product: str) -> None:
-        from .physics.evaluator import get_evaluator
-
-        get_evaluator(product, self._param("config_file") or None)
+        self._evaluators.get(product)
 
     def _finish(self, res) -> Optional[Path]:
         """Publish and write a completed successful plan."""

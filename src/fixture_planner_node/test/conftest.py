@@ -95,10 +95,20 @@ TINY_SEARCH = {
 
 @pytest.fixture
 def tiny_search():
-    """Search overrides for fast test plans (``plan(..., search_overrides=tiny_search)``)."""
-    import copy
+    """The search configuration for fast test plans (``plan(ev, search=tiny_search, ...)``): the packaged
+    ``search:`` section with :data:`TINY_SEARCH` merged in."""
+    from fixture_planner_node.config import load_config
 
-    return copy.deepcopy(TINY_SEARCH)
+    return load_config(overrides={"search": TINY_SEARCH}).search
+
+
+@pytest.fixture(scope="session")
+def evaluators():
+    """Evaluators of the built-in products under the packaged configuration, built once per test
+    session (an explicit cache: ``evaluators.get("shaver")``)."""
+    from fixture_planner_node.resolve import EvaluatorCache
+
+    return EvaluatorCache()
 
 
 @pytest.fixture

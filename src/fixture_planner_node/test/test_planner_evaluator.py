@@ -6,6 +6,7 @@ import pytest
 
 from fixture_planner_node.errors import LayoutError
 from fixture_planner_node.physics.evaluator import Evaluator
+from fixture_planner_node.resolve import load_evaluator
 
 G0 = 9.81
 SGB30 = 2  # index in the default model table
@@ -19,7 +20,7 @@ def _pull(fz, torque=0.0, point=(0.0, 0.0, 0.01), name="pull"):
 
 
 def _eval(folder, pos, models=(SGB30,) * 3):
-    ev = Evaluator(folder)
+    ev = load_evaluator(folder)
     return ev, ev.evaluate_layout(np.asarray(pos, float), list(models))
 
 
@@ -153,7 +154,7 @@ def test_objective_falls_with_an_infeasible_later_stage(make_product, shapes):
 def test_batch_agrees_with_the_detailed_report(make_product, shapes):
     folder = make_product([{"operations": [_pull(20.0, 0.2)]}, {"cog_m": [0.01, -0.01, 0.005]}],
                           evaluator={})  # default CoG-uncertainty cases
-    ev = Evaluator(folder)
+    ev = load_evaluator(folder)
     rng = np.random.default_rng(4)
     pos = ev.sample_domain(rng, 60)
     pos[:20] = np.array(shapes.triangle(0.10))[None] + rng.normal(scale=0.01, size=(20, 3, 3))
@@ -171,7 +172,7 @@ def test_batch_agrees_with_the_detailed_report(make_product, shapes):
 
 def test_mapping_uses_the_stage_candidate_height_and_d_map(make_product, shapes):
     folder = make_product([{}])
-    ev = Evaluator(folder)
+    ev = load_evaluator(folder)
     pos = np.array(shapes.triangle(0.10, z=0.123))
     res = ev.evaluate_batch(pos[None], np.full((1, 3), SGB30))
     assert np.allclose(res.mapped0[0, :, 2], 0.0)  # the plate bottom, not the input z
@@ -182,7 +183,7 @@ def test_mapping_uses_the_stage_candidate_height_and_d_map(make_product, shapes)
 
 
 def test_bad_candidate_arrays(make_product):
-    ev = Evaluator(make_product([{}]))
+    ev = load_evaluator(make_product([{}]))
     with pytest.raises(LayoutError, match="shape"):
         ev.evaluate_batch(np.zeros((4, 2, 3)), np.zeros((4, 2), int))
     with pytest.raises(LayoutError, match="model indices"):
@@ -191,3 +192,21 @@ def test_bad_candidate_arrays(make_product):
         ev.evaluate_batch(np.full((1, 3, 3), np.nan), np.zeros((1, 3), int))
     with pytest.raises(LayoutError, match="SGB99"):
         ev.evaluate_layout(np.zeros((3, 3)), ["SGB30", "SGB99", "SGB30"])
+
+
+def test_the_evaluator_takes_objects_and_its_products_configuration(make_product):
+    """Names are resolved at the edge; a configuration built without the product's evaluator: block
+    would silently drop it, so it is refused."""
+    from fixture_planner_node.config import load_config
+    from fixture_planner_node.errors import ConfigError
+    from fixture_planner_node.products.loader import load_product
+
+    folder = make_product([{}], evaluator={"physics": {"alpha_sf": 3.0, "cog_uncertainty_offsets_m": []}})
+    with pytest.raises(TypeError, match="load_evaluator"):
+        Evaluator(folder)
+    prod = load_product(folder)
+    with pytest.raises(ConfigError, match="built without this product's evaluator: block"):
+        Evaluator(prod, load_config())
+    ev = Evaluator(prod, load_config(product=prod))
+    assert ev.config.physics.alpha_sf == 3.0 and ev.product is prod
+    assert Evaluator(prod).config == ev.config == load_evaluator(folder).config

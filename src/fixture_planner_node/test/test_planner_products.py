@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from fixture_planner_node.errors import ProductError
-from fixture_planner_node.physics.evaluator import get_evaluator
+from fixture_planner_node.resolve import load_evaluator
 from fixture_planner_node.products import BUILTIN_DIR, builtin_products, load_product
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -57,18 +57,18 @@ def test_screwdriver_screw_operations():
 
 
 def test_candidate_regions_change_as_in_fig_rgo():
-    sd = get_evaluator("screwdriver")
+    sd = load_evaluator("screwdriver")
     cls = [st.surface.classes for st in sd.stages]
     assert np.array_equal(cls[0], cls[1]) and np.array_equal(cls[2], cls[3])
     assert not np.array_equal(cls[1], cls[2])
     assert sd.stages[2].surface.n_good < sd.stages[1].surface.n_good  # the motor cradle left a hole
-    sh = get_evaluator("shaver")
+    sh = load_evaluator("shaver")
     assert all(np.array_equal(sh.stages[0].surface.classes, st.surface.classes) for st in sh.stages)
 
 
 @pytest.mark.parametrize("name", ["screwdriver", "shaver"])
 def test_later_stages_cut_the_stage0_feasible_set_but_feasible_layouts_exist(name):
-    ev = get_evaluator(name)
+    ev = load_evaluator(name)
     rng = np.random.default_rng(0)
     pos = ev.sample_domain(rng, 4000)
     mdl = np.full((4000, 3), 2 if name == "screwdriver" else 1)
@@ -176,10 +176,8 @@ def test_mesh_without_a_downward_surface_fails_at_evaluation(tmp_path, make_prod
     # a single upward-facing triangle: nothing supports it from below
     tri = trimesh.Trimesh(vertices=[[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], faces=[[0, 1, 2]])
     folder = make_product([{"mesh": tri}])
-    from fixture_planner_node.physics.evaluator import Evaluator
-
     with pytest.raises(ProductError, match="downward-facing"):
-        Evaluator(folder)
+        load_evaluator(folder)
 
 
 def test_json_product_file_binary_file_and_non_finite_mesh(good):

@@ -6,7 +6,7 @@ import pytest
 
 from fixture_planner_node.errors import ConfigError, LayoutError, ProductError
 from fixture_planner_node.layout_io import layout_from_dict, read_layout
-from fixture_planner_node.physics.evaluator import get_evaluator
+from fixture_planner_node.resolve import load_evaluator
 from cell_common.startup import one_line
 from fixture_planner_node.validation import (MAX_ITERATIONS, MAX_SEEDS, GoalError, RequestError, check_layout_fits,
                                              check_parameters, validate_get_layout, validate_plan_goal)
@@ -53,7 +53,7 @@ def test_each_bad_goal_field_is_named_with_its_value(fields, message):
 
 def test_the_product_must_load(make_product, tmp_path):
     def load(product):
-        get_evaluator(product)
+        load_evaluator(product)
 
     with pytest.raises(GoalError, match=r"^invalid goal: product = 'nope': unknown product 'nope'"):
         validate_plan_goal(_goal(product="nope"), DEFAULTS, PRESETS, load)
@@ -91,7 +91,7 @@ def test_bad_parameters(values, message):
 def test_a_layout_file_must_fit_its_product(tmp_path):
     from pathlib import Path
 
-    ev = get_evaluator("shaver")
+    ev = load_evaluator("shaver")
     example = read_layout(Path(__file__).parents[1] / "examples" / "shaver_layout.json")
     check_layout_fits(example, ev)                                   # the packaged example fits
     with pytest.raises(LayoutError, match=r"product: the layout is for 'screwdriver', the node's product is 'shaver'"):
@@ -109,4 +109,4 @@ def test_a_layout_file_must_fit_its_product(tmp_path):
 def test_one_line_joins_multi_problem_messages():
     assert one_line("a.json: x: bad\n a.json: y: worse \n") == "a.json: x: bad; a.json: y: worse"
     with pytest.raises(ProductError):
-        get_evaluator("nope")
+        load_evaluator("nope")

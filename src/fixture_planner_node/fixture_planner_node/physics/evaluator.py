@@ -18,10 +18,14 @@ Per stage and candidate (vectorised over candidates, one numpy pass per stage):
    nominal CoG. r_stab = fraction of (CoG case x load case) that pass tipping and capacities.
 5. score components, Q_{k,s}, violation degree v_{k,s}; then C_k, Q_rob, Q_k, J_k.
 
+Build an evaluator at the edge with :func:`fixture_planner_node.resolve.load_evaluator` (a product
+name or folder and a configuration file), or directly from objects: ``Evaluator(product,
+load_config(path, product=product))``.
+
 Example:
     >>> import numpy as np
-    >>> from fixture_planner_node.physics.evaluator import get_evaluator
-    >>> ev = get_evaluator("screwdriver")
+    >>> from fixture_planner_node.resolve import load_evaluator
+    >>> ev = load_evaluator("screwdriver")
     >>> rng = np.random.default_rng(0)
     >>> pos = ev.sample_domain(rng, 1000)                    # (1000, 3, 3) on G_0
     >>> mdl = rng.integers(0, len(ev.models), size=(1000, 3))
@@ -33,14 +37,13 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 from itertools import combinations
-from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ..config import ObjectiveWeights, PlannerConfig
-from ..errors import LayoutError
-from ..products.loader import ModelTable, Product, load_product
+from ..config import ObjectiveWeights, PlannerConfig, load_config
+from ..errors import ConfigError, LayoutError
+from ..products.loader import ModelTable, Product
 from . import allocation, scores, support_region
 from .surface import Grid, StageSurface, build_stage_surface
 
@@ -115,14 +118,30 @@ class Evaluator:
     """Precomputed cross-stage evaluator of one product under one configuration.
 
     Args:
-        product: a :class:`Product`, or a built-in name / product folder for :func:`load_product`.
-        config: base configuration (default: the packaged ``config/planner.yaml``); the product's
-            ``evaluator:`` overrides are merged over it.
+        product: the loaded :class:`Product`.
+        config: its configuration, built by :func:`~fixture_planner_node.config.load_config` with
+            ``product=product`` (the product's ``evaluator:`` block merged in) and used as it is;
+            default ``load_config(product=product)`` (the packaged file).
+
+    Raises:
+        TypeError: ``product`` is a name or a path (resolve it at the edge: :func:`load_evaluator`).
+        ConfigError: ``config`` was built without this product's ``evaluator:`` block.
     """
 
-    def __init__(self, product: Union[Product, str, Path], config: Union[None, PlannerConfig, Dict, str, Path] = None):
-        self.product = product if isinstance(product, Product) else load_product(product)
-        self.config = self.product.config(config)
+    def __init__(self, product: Product, config: Optional[PlannerConfig] = None):
+        if not isinstance(product, Product):
+            raise TypeError(f"Evaluator takes a loaded Product, got {type(product).__name__} {product!r}; "
+                            "resolve names with fixture_planner_node.resolve.load_evaluator")
+        if config is None:
+            config = load_config(product=product)
+        elif not isinstance(config, PlannerConfig):
+            raise TypeError(f"Evaluator takes a PlannerConfig (fixture_planner_node.config.load_config), "
+                            f"got {type(config).__name__}")
+        elif product.evaluator_overrides and str(product.source) not in config.layer_sources:
+            raise ConfigError(f"{product.source}: the configuration was built without this product's evaluator: "
+                              "block; build it with load_config(..., product=product)")
+        self.product = product
+        self.config = config
         self.models: ModelTable = self.product.models
         sc = self.config.surface
         lo = np.min([s.vertices.min(0) for s in self.product.stages], axis=0)
@@ -554,55 +573,3 @@ class LayoutReport:
                 return [clean(v) for v in o]
             return o
         return clean(asdict(self))
-
-
-# ---------------------------------------------------------------------- module-level helpers
-_EVALUATORS: Dict[Tuple[str, str], Evaluator] = {}
-
-
-_PRODUCTS: Dict[str, Product] = {}
-
-
-def _cached_product(name_or_path: Union[str, Path]) -> Product:
-    from ..products.loader import resolve_product_file
-
-    key = str(resolve_product_file(name_or_path).resolve())
-    prod = _PRODUCTS.get(key)
-    try:
-        if prod is not None and prod.identity() == prod._identity:  # type: ignore[attr-defined]
-            return prod
-    except OSError:
-        pass
-    prod = load_product(key)
-    prod._identity = prod.identity()  # type: ignore[attr-defined]
-    _PRODUCTS[key] = prod
-    return prod
-
-
-def get_evaluator(product: Union[Product, str, Path], config: Union[None, PlannerConfig, Dict, str, Path] = None) -> Evaluator:
-    """A cached :class:`Evaluator` for (product, config); rebuilt when a product file or mesh changes."""
-    prod = product if isinstance(product, Product) else _cached_product(product)
-    cfg = prod.config(config)
-    key = (prod.identity(), cfg.key())
-    ev = _EVALUATORS.get(key)
-    if ev is None:
-        ev = Evaluator(prod, cfg)
-        if len(_EVALUATORS) > 16:
-            _EVALUATORS.clear()
-        _EVALUATORS[key] = ev
-    return ev
-
-
-def evaluate_batch(product: Union[Product, str, Path], positions: np.ndarray, models: np.ndarray,
-                   config: Union[None, PlannerConfig, Dict, str, Path] = None,
-                   weights: Union[None, str, Sequence[float], ObjectiveWeights] = None) -> BatchEvaluation:
-    """Vectorised evaluation of N candidates over all stages (see :meth:`Evaluator.evaluate_batch`)."""
-    return get_evaluator(product, config).evaluate_batch(positions, models, weights)
-
-
-def evaluate_layout(product: Union[Product, str, Path], positions: np.ndarray, models: Sequence[Union[int, str]],
-                    config: Union[None, PlannerConfig, Dict, str, Path] = None,
-                    weights: Union[None, str, Sequence[float], ObjectiveWeights] = None,
-                    hand_ids: Sequence[int] = (1, 2, 3)) -> LayoutReport:
-    """Detailed evaluation of one layout (see :meth:`Evaluator.evaluate_layout`)."""
-    return get_evaluator(product, config).evaluate_layout(positions, models, weights, hand_ids)
