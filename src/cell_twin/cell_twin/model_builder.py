@@ -33,7 +33,7 @@ import numpy as np
 import trimesh
 
 from .errors import TwinModelError, TwinSpecError
-from .spec import CellGeometry, HandSpec, StageSpec, TwinConfig, _as_list
+from .spec import CellGeometry, HandSpec, RemovableComponent, StageSpec, TwinConfig, _as_list
 
 PAD_JOINTS = ("x", "y", "z", "rx", "ry", "rz")
 PATCH_HALF_THICKNESS_M = 0.001
@@ -191,8 +191,265 @@ class BuiltModel:
 
 
 # --------------------------------------------------------------------------------------------------
-# builder
+# builder: build_model runs the steps below in order; each step writes one part of the MJCF. The
+# order of the lines (and so of bodies, geoms and equalities) is the model's id order, which the
+# index relies on: keep it when changing a step.
 # --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Placement:
+    """Where the object frame is: nominal (from the geometry; it fixes the fixture and the hands)
+    and actual (the object body's pose, ``object_pose`` when given)."""
+
+    rot: np.ndarray               # (3, 3) nominal object frame -> world (yaw only)
+    quat0: np.ndarray             # (4,) the same as w, x, y, z
+    pos0: np.ndarray              # (3,) nominal object frame origin, world
+    obj_pos: np.ndarray           # (3,) the object body's position, world
+    obj_quat: np.ndarray          # (4,) the object body's orientation
+
+
+def _placement(geometry: CellGeometry, hands: List[HandSpec],
+               object_pose: Optional[Tuple[np.ndarray, np.ndarray]]) -> _Placement:
+    """Nominal object placement (fixes the hands) and the object body's pose."""
+    rot = _yaw_rot(geometry.object_yaw_rad)
+    quat0 = geometry.object_quat_world()
+    low = min(float(h.position_obj[2]) for h in hands)
+    if geometry.object_z_world is None:
+        oz = geometry.worktable_top_z_m + geometry.module_height_m - low
+    else:
+        oz = geometry.object_z_world
+    pos0 = np.array([geometry.object_xy_world[0], geometry.object_xy_world[1], oz])
+    if object_pose is None:
+        obj_pos, obj_quat = pos0, quat0
+    else:
+        obj_pos = np.asarray(object_pose[0], float)
+        obj_quat = np.asarray(object_pose[1], float)
+    return _Placement(rot=rot, quat0=quat0, pos0=pos0, obj_pos=obj_pos, obj_quat=obj_quat)
+
+
+def _hand_xml(k: int, h: HandSpec, top_w: np.ndarray, module_len: float, geometry: CellGeometry,
+              config: TwinConfig, quat0: np.ndarray, load_share_kg: float) -> List[str]:
+    """Hand ``k`` under the fixture: its height module (visual) and its pad body, with the six
+    spring-damper joints (damped at ``hand.damping_ratio`` for the pad plus ``load_share_kg`` of
+    product) and the ring of contact spheres on the suction circle."""
+    con, hd = config.contact, config.hand_defaults
+    share = h.pad_mass_kg + load_share_kg
+    ishare = h.pad_mass_kg * h.r_phy_m ** 2 / 4.0 + load_share_kg * ROT_REF_RADIUS_M ** 2
+    z = h.damping_ratio
+    c_ax = 2 * z * math.sqrt(h.axial_stiffness_n_per_m * share)
+    c_lat = 2 * z * math.sqrt(h.lateral_stiffness_n_per_m * share)
+    c_b = 2 * z * math.sqrt(h.bending_stiffness_nm_per_rad * ishare)
+    c_t = 2 * z * math.sqrt(h.torsional_stiffness_nm_per_rad * ishare)
+    r_s = min(0.002, h.r_suc_m / 3.0)
+    ip = h.pad_mass_kg * h.r_phy_m ** 2
+    lines = [f'<geom name="hand{k}_module" type="cylinder" '
+             f'pos="{_fmt([top_w[0], top_w[1], geometry.worktable_top_z_m + 0.5 * module_len])}" '
+             f'size="{max(h.r_phy_m, 0.01):.6g} {0.5 * module_len:.6g}" rgba="0.3 0.3 0.35 1" group="1"/>']
+    body = [f'<body name="hand{k}_pad" pos="{_fmt(top_w)}" quat="{_fmt(quat0)}">',
+            f'<inertial pos="0 0 -0.005" mass="{h.pad_mass_kg:.9g}" '
+            f'diaginertia="{ip / 4:.9g} {ip / 4:.9g} {ip / 2:.9g}"/>']
+    lat, tilt = hd.lateral_travel_m, hd.tilt_travel_rad
+    for jn, (jtype, axis, k_s, c_s, rng, arm) in zip(PAD_JOINTS, [
+        ("slide", "1 0 0", h.lateral_stiffness_n_per_m, c_lat, (-lat, lat), 0.005),
+        ("slide", "0 1 0", h.lateral_stiffness_n_per_m, c_lat, (-lat, lat), 0.005),
+        ("slide", "0 0 1", h.axial_stiffness_n_per_m, c_ax, (-hd.stroke_down_m, hd.stroke_up_m), 0.005),
+        ("hinge", "1 0 0", h.bending_stiffness_nm_per_rad, c_b, (-tilt, tilt), 1e-5),
+        ("hinge", "0 1 0", h.bending_stiffness_nm_per_rad, c_b, (-tilt, tilt), 1e-5),
+        ("hinge", "0 0 1", h.torsional_stiffness_nm_per_rad, c_t, (-math.pi, math.pi), 1e-5),
+    ]):
+        body.append(f'<joint name="hand{k}_{jn}" type="{jtype}" axis="{axis}" stiffness="{k_s:.9g}" '
+                    f'damping="{c_s:.9g}" armature="{arm:.9g}" limited="true" range="{rng[0]:.9g} {rng[1]:.9g}"/>')
+    body.append(f'<geom name="hand{k}_body" type="cylinder" pos="0 0 -0.006" size="{h.r_phy_m:.6g} 0.004" '
+                f'rgba="0.2 0.4 0.8 0.6" group="1"/>')
+    for j in range(con.ring_spheres):
+        a = 2 * math.pi * j / con.ring_spheres
+        p = [h.r_suc_m * math.cos(a), h.r_suc_m * math.sin(a), -r_s]
+        mu = h.friction
+        body.append(f'<geom name="hand{k}_s{j}" type="sphere" pos="{_fmt(p)}" size="{r_s:.6g}" '
+                    f'contype="{BIT_PAD}" conaffinity="0" priority="1" condim="3" '
+                    f'friction="{mu:.6g} 0.001 0.0001" solref="{_fmt(con.solref)}" '
+                    f'solimp="{_fmt(con.solimp)}" rgba="0.1 0.1 0.1 1"/>')
+    body.append('</body>')
+    lines.extend(body)
+    return lines
+
+
+def _fixture_xml(mesh: trimesh.Trimesh, hands: List[HandSpec], geometry: CellGeometry, config: TwinConfig,
+                 place: _Placement, total_product_mass: float
+                 ) -> Tuple[List[str], List[str], List[Optional[float]]]:
+    """The fixture body's children: lumped inertia, the sensor site, the worktable and every hand.
+
+    Returns:
+        (fixture lines, the hands' ``seal<i>`` welds, the surface z above each hand in the object
+        frame (``None`` where the stage has no surface above it)).
+
+    Raises:
+        TwinSpecError: a pad top leaves no room for a height module above the worktable.
+    """
+    n = len(hands)
+    table_thick = geometry.worktable_size_m[2]
+    table_center = np.array([place.pos0[0], place.pos0[1], geometry.worktable_top_z_m - 0.5 * table_thick])
+    fixture = []
+    fixture.append(f'<inertial pos="{_fmt(table_center)}" mass="{geometry.fixture_mass_kg:.9g}" '
+                   f'diaginertia="0.05 0.05 0.1"/>')
+    fixture.append(f'<site name="ft_sensor" pos="{_fmt(geometry.sensor_pos_world)}" '
+                   f'quat="{_fmt(geometry.sensor_quat_world)}" size="0.02"/>')
+    wf = config.contact.worktable_friction
+    fixture.append(f'<geom name="worktable" type="box" pos="{_fmt(table_center)}" '
+                   f'size="{_fmt(0.5 * geometry.worktable_size_m)}" contype="0" conaffinity="{BIT_HULL}" '
+                   f'priority="1" condim="3" friction="{wf:.6g} 0.001 0.0001" rgba="0.6 0.6 0.65 1"/>')
+    seals = []
+    surfaces = []
+    for k, h in enumerate(hands):
+        top_w = place.pos0 + place.rot @ h.position_obj
+        module_len = top_w[2] - 0.01 - geometry.worktable_top_z_m
+        if module_len < 0.005:
+            raise TwinSpecError(f"hands[{h.id}].position_obj", h.position_obj.tolist(),
+                                f"pad top at z = {top_w[2]:.4f} m leaves no room for a height module above "
+                                f"the worktable top (z = {geometry.worktable_top_z_m} m)")
+        sz = underside_z(mesh, h.position_obj[:2])
+        surfaces.append(sz)
+        fixture.extend(_hand_xml(k, h, top_w, module_len, geometry, config, place.quat0, total_product_mass / n))
+        anchor = [h.position_obj[0], h.position_obj[1], sz if sz is not None else h.position_obj[2]]
+        seals.append(f'<weld name="seal{k}" body1="hand{k}_pad" body2="object" anchor="{_fmt(anchor)}" '
+                     f'solref="{_fmt(config.seal.solref)}" solimp="{_fmt(config.seal.solimp)}" active="false"/>')
+    return fixture, seals, surfaces
+
+
+def _object_xml(mesh: trimesh.Trimesh, body_mass: float, body_cog: np.ndarray, hands: List[HandSpec],
+                surfaces: List[Optional[float]], config: TwinConfig, place: _Placement) -> List[str]:
+    """The ``object`` free body: mass and CoG as given, the mesh's inertia, the convex hull (meets
+    the worktable only) and a thin contact patch where each hand meets the surface."""
+    con = config.contact
+    inert = inertia_for(mesh, body_mass)
+    obj = [f'<body name="object" pos="{_fmt(place.obj_pos)}" quat="{_fmt(place.obj_quat)}">',
+           '<freejoint name="object_free"/>',
+           f'<inertial pos="{_fmt(body_cog)}" mass="{body_mass:.9g}" fullinertia="{_full_inertia(inert)}"/>',
+           f'<geom name="object_hull" type="mesh" mesh="object_hull" contype="{BIT_HULL}" conaffinity="0" '
+           f'rgba="0.8 0.6 0.3 0.5"/>']
+    for k, h in enumerate(hands):
+        sz = surfaces[k]
+        if sz is None:
+            continue
+        half = h.r_phy_m + con.patch_margin_m
+        obj.append(f'<geom name="patch{k}" type="box" '
+                   f'pos="{_fmt([h.position_obj[0], h.position_obj[1], sz + PATCH_HALF_THICKNESS_M])}" '
+                   f'size="{half:.6g} {half:.6g} {PATCH_HALF_THICKNESS_M:.6g}" contype="0" '
+                   f'conaffinity="{BIT_PAD}" friction="0 0 0" rgba="0.9 0.2 0.2 0.4"/>')
+    obj.append('</body>')
+    return obj
+
+
+def _component_xml(comp: RemovableComponent, config: TwinConfig, place: _Placement
+                   ) -> Tuple[List[str], List[str]]:
+    """The removable ``component``: a free body welded to the object (``attach``) that the tool can
+    grasp (``grasp_component``). Returns (world lines, equality lines)."""
+    ci = inertia_for(comp.mesh, comp.mass_kg)
+    world = [f'<body name="component" pos="{_fmt(place.obj_pos)}" quat="{_fmt(place.obj_quat)}">',
+             '<freejoint name="component_free"/>',
+             f'<inertial pos="{_fmt(comp.cog_obj)}" mass="{comp.mass_kg:.9g}" '
+             f'fullinertia="{_full_inertia(ci)}"/>',
+             f'<site name="component_grasp" pos="{_fmt(comp.grasp_point_obj)}" size="0.005"/>',
+             '</body>']
+    equal = [f'<weld name="attach" body1="object" body2="component" anchor="{_fmt(comp.cog_obj)}" '
+             f'solref="{_fmt(config.attach.solref)}" solimp="{_fmt(config.attach.solimp)}"/>',
+             f'<weld name="grasp_component" body1="tool" body2="component" '
+             f'solref="{_fmt(config.grip.solref)}" solimp="{_fmt(config.grip.solimp)}" active="false"/>']
+    return world, equal
+
+
+def _tool_xml(geometry: CellGeometry, config: TwinConfig, place: _Placement) -> Tuple[List[str], List[str]]:
+    """The mocap ``tool`` parked above the object, its ``grasp_object`` weld, and the ``place``
+    weld that holds the object during placement. Returns (world lines, equality lines)."""
+    tool_pos = place.pos0 + np.array([0.0, 0.0, geometry.tool_park_height_m])
+    world = [f'<body name="tool" mocap="true" pos="{_fmt(tool_pos)}" quat="0 1 0 0">'
+             f'<site name="tcp" size="0.005"/></body>']
+    equal = [f'<weld name="grasp_object" body1="tool" body2="object" solref="{_fmt(config.grip.solref)}" '
+             f'solimp="{_fmt(config.grip.solimp)}" active="false"/>',
+             f'<weld name="place" body1="object" solref="{_fmt(config.seal.solref)}" '
+             f'solimp="{_fmt(config.seal.solimp)}"/>']
+    return world, equal
+
+
+def _mjcf(config: TwinConfig, assets: List[str], fixture: List[str], world: List[str],
+          equal: List[str]) -> str:
+    """The MJCF document: compiler, solver options, the parts, and the F/T sensor."""
+    sim = config.sim
+    g = sim.gravity_m_s2
+    return "\n".join([
+        '<mujoco model="cell_twin">',
+        '<compiler angle="radian" inertiafromgeom="false"/>',
+        f'<option timestep="{sim.timestep_s:.9g}" gravity="0 0 {-g:.9g}" integrator="implicitfast" '
+        f'jacobian="dense" cone="pyramidal"/>',
+        '<default><geom contype="0" conaffinity="0"/></default>',
+        '<asset>', *assets, '</asset>',
+        '<worldbody>',
+        '<body name="fixture">', *fixture, '</body>',
+        *world,
+        '</worldbody>',
+        '<equality>', *equal, '</equality>',
+        '<sensor><force name="ft_force" site="ft_sensor"/><torque name="ft_torque" site="ft_sensor"/></sensor>',
+        '</mujoco>',
+    ])
+
+
+def _compile(xml: str, stage: StageSpec) -> mujoco.MjModel:
+    try:
+        return mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        raise TwinModelError(f"MuJoCo rejected the cell model for stage '{stage.name}': {exc}") from None
+
+
+def _index(model: mujoco.MjModel, hands: List[HandSpec], surfaces: List[Optional[float]],
+           comp: Optional[RemovableComponent], config: TwinConfig, geometry: CellGeometry,
+           place: _Placement, body_mass: float, body_cog: np.ndarray, total_product_mass: float) -> ModelIndex:
+    """Look up, by name, every id :class:`~cell_twin.twin.CellTwin` needs in the compiled model."""
+    con = config.contact
+
+    def _id(kind, name):
+        return mujoco.mj_name2id(model, kind, name)
+
+    B, J, G, E, S, SE = (mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_GEOM,
+                         mujoco.mjtObj.mjOBJ_EQUALITY, mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_SENSOR)
+    geom_hand = -np.ones(model.ngeom, dtype=int)
+    hidx = []
+    pad_mass_sum = 0.0              # summed in hand order (not sum(): Python 3.12 compensates, bits differ)
+    for k, h in enumerate(hands):
+        pad_mass_sum += h.pad_mass_kg
+        jids = [_id(J, f"hand{k}_{jn}") for jn in PAD_JOINTS]
+        ring = np.array([_id(G, f"hand{k}_s{j}") for j in range(con.ring_spheres)], dtype=int)
+        geom_hand[ring] = k
+        hidx.append(HandIndex(
+            spec=h, pad_body=_id(B, f"hand{k}_pad"),
+            qpos_adr=np.array([model.jnt_qposadr[j] for j in jids]),
+            dof_adr=np.array([model.jnt_dofadr[j] for j in jids]),
+            ring_geoms=ring, patch_geom=_id(G, f"patch{k}") if surfaces[k] is not None else -1,
+            surface_z_obj=surfaces[k], seal_eq=_id(E, f"seal{k}"),
+            pad_rest_world=place.pos0 + place.rot @ h.position_obj,
+            axial_spring_n_per_m=h.axial_stiffness_n_per_m))
+    obj_body = _id(B, "object")
+    obj_j = model.body_jntadr[obj_body]
+    comp_body = _id(B, "component") if comp is not None else -1
+    comp_j = model.body_jntadr[comp_body] if comp is not None else -1
+    tool_body = _id(B, "tool")
+    fs, ts = _id(SE, "ft_force"), _id(SE, "ft_torque")
+    return ModelIndex(
+        fixture_body=_id(B, "fixture"), object_body=obj_body,
+        object_qadr=int(model.jnt_qposadr[obj_j]), object_dadr=int(model.jnt_dofadr[obj_j]),
+        component_body=comp_body,
+        component_qadr=int(model.jnt_qposadr[comp_j]) if comp is not None else -1,
+        component_dadr=int(model.jnt_dofadr[comp_j]) if comp is not None else -1,
+        tool_body=tool_body, tool_mocap=int(model.body_mocapid[tool_body]),
+        eq_place=_id(E, "place"), eq_grasp_object=_id(E, "grasp_object"),
+        eq_grasp_component=_id(E, "grasp_component") if comp is not None else -1,
+        eq_attach=_id(E, "attach") if comp is not None else -1,
+        sensor_force_adr=int(model.sensor_adr[fs]), sensor_torque_adr=int(model.sensor_adr[ts]),
+        sensor_site=_id(S, "ft_sensor"), hands=hidx, geom_hand=geom_hand,
+        object_pos0=place.pos0, object_quat0=place.quat0, object_mass_kg=body_mass,
+        object_cog_obj=np.asarray(body_cog),
+        component_mass_kg=comp.mass_kg if comp is not None else 0.0,
+        total_mass_kg=geometry.fixture_mass_kg + pad_mass_sum + total_product_mass)
+
+
 def build_model(stage: StageSpec, hands: Sequence[HandSpec], geometry: Optional[CellGeometry] = None,
                 config: Optional[TwinConfig] = None, include_component: bool = True,
                 object_pose: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> BuiltModel:
@@ -215,7 +472,6 @@ def build_model(stage: StageSpec, hands: Sequence[HandSpec], geometry: Optional[
     geometry = geometry or CellGeometry()
     config = config or TwinConfig.default()
     hands = _as_list(hands)
-    sim, con, hd = config.sim, config.contact, config.hand_defaults
     mesh = stage.mesh
     comp = stage.component if include_component else None
 
@@ -223,197 +479,21 @@ def build_model(stage: StageSpec, hands: Sequence[HandSpec], geometry: Optional[
     # (include_component) or gone (removed)
     body_mass, body_cog = stage.rest_mass_and_cog()
     total_product_mass = body_mass + (comp.mass_kg if comp is not None else 0.0)
+    place = _placement(geometry, hands, object_pose)
 
-    # nominal object placement (fixes the hands)
-    rot = _yaw_rot(geometry.object_yaw_rad)
-    quat0 = geometry.object_quat_world()
-    low = min(float(h.position_obj[2]) for h in hands)
-    if geometry.object_z_world is None:
-        oz = geometry.worktable_top_z_m + geometry.module_height_m - low
-    else:
-        oz = geometry.object_z_world
-    pos0 = np.array([geometry.object_xy_world[0], geometry.object_xy_world[1], oz])
-    if object_pose is None:
-        obj_pos, obj_quat = pos0, quat0
-    else:
-        obj_pos = np.asarray(object_pose[0], float)
-        obj_quat = np.asarray(object_pose[1], float)
-
-    n = len(hands)
-    g = sim.gravity_m_s2
-    table_thick = geometry.worktable_size_m[2]
-    table_center = np.array([pos0[0], pos0[1], geometry.worktable_top_z_m - 0.5 * table_thick])
-
-    assets = []
-    world = []
-    fixture = []
-    equal = []
-
-    hull = mesh.convex_hull
-    assets.append(f'<mesh name="object_hull" vertex="{_fmt(hull.vertices)}"/>')
-
-    # ---------------- fixture: worktable + hands ----------------
-    fixture.append(f'<inertial pos="{_fmt(table_center)}" mass="{geometry.fixture_mass_kg:.9g}" '
-                   f'diaginertia="0.05 0.05 0.1"/>')
-    fixture.append(f'<site name="ft_sensor" pos="{_fmt(geometry.sensor_pos_world)}" '
-                   f'quat="{_fmt(geometry.sensor_quat_world)}" size="0.02"/>')
-    wf = con.worktable_friction
-    fixture.append(f'<geom name="worktable" type="box" pos="{_fmt(table_center)}" '
-                   f'size="{_fmt(0.5 * geometry.worktable_size_m)}" contype="0" conaffinity="{BIT_HULL}" '
-                   f'priority="1" condim="3" friction="{wf:.6g} 0.001 0.0001" rgba="0.6 0.6 0.65 1"/>')
-
-    surfaces = []
-    pad_mass_sum = 0.0
-    for k, h in enumerate(hands):
-        top_w = pos0 + rot @ h.position_obj
-        module_len = top_w[2] - 0.01 - geometry.worktable_top_z_m
-        if module_len < 0.005:
-            raise TwinSpecError(f"hands[{h.id}].position_obj", h.position_obj.tolist(),
-                                f"pad top at z = {top_w[2]:.4f} m leaves no room for a height module above "
-                                f"the worktable top (z = {geometry.worktable_top_z_m} m)")
-        sz = underside_z(mesh, h.position_obj[:2])
-        surfaces.append(sz)
-        share = h.pad_mass_kg + total_product_mass / n
-        ishare = h.pad_mass_kg * h.r_phy_m ** 2 / 4.0 + (total_product_mass / n) * ROT_REF_RADIUS_M ** 2
-        z = h.damping_ratio
-        c_ax = 2 * z * math.sqrt(h.axial_stiffness_n_per_m * share)
-        c_lat = 2 * z * math.sqrt(h.lateral_stiffness_n_per_m * share)
-        c_b = 2 * z * math.sqrt(h.bending_stiffness_nm_per_rad * ishare)
-        c_t = 2 * z * math.sqrt(h.torsional_stiffness_nm_per_rad * ishare)
-        pad_mass_sum += h.pad_mass_kg
-        r_s = min(0.002, h.r_suc_m / 3.0)
-        ip = h.pad_mass_kg * h.r_phy_m ** 2
-        fixture.append(f'<geom name="hand{k}_module" type="cylinder" '
-                       f'pos="{_fmt([top_w[0], top_w[1], geometry.worktable_top_z_m + 0.5 * module_len])}" '
-                       f'size="{max(h.r_phy_m, 0.01):.6g} {0.5 * module_len:.6g}" rgba="0.3 0.3 0.35 1" group="1"/>')
-        body = [f'<body name="hand{k}_pad" pos="{_fmt(top_w)}" quat="{_fmt(quat0)}">',
-                f'<inertial pos="0 0 -0.005" mass="{h.pad_mass_kg:.9g}" '
-                f'diaginertia="{ip / 4:.9g} {ip / 4:.9g} {ip / 2:.9g}"/>']
-        lat, tilt = hd.lateral_travel_m, hd.tilt_travel_rad
-        for jn, (jtype, axis, k_s, c_s, rng, arm) in zip(PAD_JOINTS, [
-            ("slide", "1 0 0", h.lateral_stiffness_n_per_m, c_lat, (-lat, lat), 0.005),
-            ("slide", "0 1 0", h.lateral_stiffness_n_per_m, c_lat, (-lat, lat), 0.005),
-            ("slide", "0 0 1", h.axial_stiffness_n_per_m, c_ax, (-hd.stroke_down_m, hd.stroke_up_m), 0.005),
-            ("hinge", "1 0 0", h.bending_stiffness_nm_per_rad, c_b, (-tilt, tilt), 1e-5),
-            ("hinge", "0 1 0", h.bending_stiffness_nm_per_rad, c_b, (-tilt, tilt), 1e-5),
-            ("hinge", "0 0 1", h.torsional_stiffness_nm_per_rad, c_t, (-math.pi, math.pi), 1e-5),
-        ]):
-            body.append(f'<joint name="hand{k}_{jn}" type="{jtype}" axis="{axis}" stiffness="{k_s:.9g}" '
-                        f'damping="{c_s:.9g}" armature="{arm:.9g}" limited="true" range="{rng[0]:.9g} {rng[1]:.9g}"/>')
-        body.append(f'<geom name="hand{k}_body" type="cylinder" pos="0 0 -0.006" size="{h.r_phy_m:.6g} 0.004" '
-                    f'rgba="0.2 0.4 0.8 0.6" group="1"/>')
-        for j in range(con.ring_spheres):
-            a = 2 * math.pi * j / con.ring_spheres
-            p = [h.r_suc_m * math.cos(a), h.r_suc_m * math.sin(a), -r_s]
-            mu = h.friction
-            body.append(f'<geom name="hand{k}_s{j}" type="sphere" pos="{_fmt(p)}" size="{r_s:.6g}" '
-                        f'contype="{BIT_PAD}" conaffinity="0" priority="1" condim="3" '
-                        f'friction="{mu:.6g} 0.001 0.0001" solref="{_fmt(con.solref)}" '
-                        f'solimp="{_fmt(con.solimp)}" rgba="0.1 0.1 0.1 1"/>')
-        body.append('</body>')
-        fixture.extend(body)
-        anchor = [h.position_obj[0], h.position_obj[1], sz if sz is not None else h.position_obj[2]]
-        equal.append(f'<weld name="seal{k}" body1="hand{k}_pad" body2="object" anchor="{_fmt(anchor)}" '
-                     f'solref="{_fmt(config.seal.solref)}" solimp="{_fmt(config.seal.solimp)}" active="false"/>')
-
-    # ---------------- object ----------------
-    inert = inertia_for(mesh, body_mass)
-    obj = [f'<body name="object" pos="{_fmt(obj_pos)}" quat="{_fmt(obj_quat)}">',
-           '<freejoint name="object_free"/>',
-           f'<inertial pos="{_fmt(body_cog)}" mass="{body_mass:.9g}" fullinertia="{_full_inertia(inert)}"/>',
-           f'<geom name="object_hull" type="mesh" mesh="object_hull" contype="{BIT_HULL}" conaffinity="0" '
-           f'rgba="0.8 0.6 0.3 0.5"/>']
-    for k, h in enumerate(hands):
-        sz = surfaces[k]
-        if sz is None:
-            continue
-        half = h.r_phy_m + con.patch_margin_m
-        obj.append(f'<geom name="patch{k}" type="box" '
-                   f'pos="{_fmt([h.position_obj[0], h.position_obj[1], sz + PATCH_HALF_THICKNESS_M])}" '
-                   f'size="{half:.6g} {half:.6g} {PATCH_HALF_THICKNESS_M:.6g}" contype="0" '
-                   f'conaffinity="{BIT_PAD}" friction="0 0 0" rgba="0.9 0.2 0.2 0.4"/>')
-    obj.append('</body>')
-    world.extend(obj)
-
+    assets = [f'<mesh name="object_hull" vertex="{_fmt(mesh.convex_hull.vertices)}"/>']
+    fixture, equal, surfaces = _fixture_xml(mesh, hands, geometry, config, place, total_product_mass)
+    world = _object_xml(mesh, body_mass, body_cog, hands, surfaces, config, place)
     if comp is not None:
-        ci = inertia_for(comp.mesh, comp.mass_kg)
-        world.extend([f'<body name="component" pos="{_fmt(obj_pos)}" quat="{_fmt(obj_quat)}">',
-                      '<freejoint name="component_free"/>',
-                      f'<inertial pos="{_fmt(comp.cog_obj)}" mass="{comp.mass_kg:.9g}" '
-                      f'fullinertia="{_full_inertia(ci)}"/>',
-                      f'<site name="component_grasp" pos="{_fmt(comp.grasp_point_obj)}" size="0.005"/>',
-                      '</body>'])
-        equal.append(f'<weld name="attach" body1="object" body2="component" anchor="{_fmt(comp.cog_obj)}" '
-                     f'solref="{_fmt(config.attach.solref)}" solimp="{_fmt(config.attach.solimp)}"/>')
-        equal.append(f'<weld name="grasp_component" body1="tool" body2="component" '
-                     f'solref="{_fmt(config.grip.solref)}" solimp="{_fmt(config.grip.solimp)}" active="false"/>')
+        comp_world, comp_equal = _component_xml(comp, config, place)
+        world.extend(comp_world)
+        equal.extend(comp_equal)
+    tool_world, tool_equal = _tool_xml(geometry, config, place)
+    world.extend(tool_world)
+    equal.extend(tool_equal)
 
-    tool_pos = pos0 + np.array([0.0, 0.0, geometry.tool_park_height_m])
-    world.append(f'<body name="tool" mocap="true" pos="{_fmt(tool_pos)}" quat="0 1 0 0">'
-                 f'<site name="tcp" size="0.005"/></body>')
-    equal.append(f'<weld name="grasp_object" body1="tool" body2="object" solref="{_fmt(config.grip.solref)}" '
-                 f'solimp="{_fmt(config.grip.solimp)}" active="false"/>')
-    equal.append(f'<weld name="place" body1="object" solref="{_fmt(config.seal.solref)}" '
-                 f'solimp="{_fmt(config.seal.solimp)}"/>')
-
-    xml = "\n".join([
-        '<mujoco model="cell_twin">',
-        '<compiler angle="radian" inertiafromgeom="false"/>',
-        f'<option timestep="{sim.timestep_s:.9g}" gravity="0 0 {-g:.9g}" integrator="implicitfast" '
-        f'jacobian="dense" cone="pyramidal"/>',
-        '<default><geom contype="0" conaffinity="0"/></default>',
-        '<asset>', *assets, '</asset>',
-        '<worldbody>',
-        '<body name="fixture">', *fixture, '</body>',
-        *world,
-        '</worldbody>',
-        '<equality>', *equal, '</equality>',
-        '<sensor><force name="ft_force" site="ft_sensor"/><torque name="ft_torque" site="ft_sensor"/></sensor>',
-        '</mujoco>',
-    ])
-    try:
-        model = mujoco.MjModel.from_xml_string(xml)
-    except ValueError as exc:
-        raise TwinModelError(f"MuJoCo rejected the cell model for stage '{stage.name}': {exc}") from None
-
-    def _id(kind, name):
-        return mujoco.mj_name2id(model, kind, name)
-
-    B, J, G, E, S, SE = (mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_GEOM,
-                         mujoco.mjtObj.mjOBJ_EQUALITY, mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_SENSOR)
-    geom_hand = -np.ones(model.ngeom, dtype=int)
-    hidx = []
-    for k, h in enumerate(hands):
-        jids = [_id(J, f"hand{k}_{jn}") for jn in PAD_JOINTS]
-        ring = np.array([_id(G, f"hand{k}_s{j}") for j in range(con.ring_spheres)], dtype=int)
-        geom_hand[ring] = k
-        hidx.append(HandIndex(
-            spec=h, pad_body=_id(B, f"hand{k}_pad"),
-            qpos_adr=np.array([model.jnt_qposadr[j] for j in jids]),
-            dof_adr=np.array([model.jnt_dofadr[j] for j in jids]),
-            ring_geoms=ring, patch_geom=_id(G, f"patch{k}") if surfaces[k] is not None else -1,
-            surface_z_obj=surfaces[k], seal_eq=_id(E, f"seal{k}"),
-            pad_rest_world=pos0 + rot @ h.position_obj,
-            axial_spring_n_per_m=h.axial_stiffness_n_per_m))
-    obj_body = _id(B, "object")
-    obj_j = model.body_jntadr[obj_body]
-    comp_body = _id(B, "component") if comp is not None else -1
-    comp_j = model.body_jntadr[comp_body] if comp is not None else -1
-    tool_body = _id(B, "tool")
-    fs, ts = _id(SE, "ft_force"), _id(SE, "ft_torque")
-    index = ModelIndex(
-        fixture_body=_id(B, "fixture"), object_body=obj_body,
-        object_qadr=int(model.jnt_qposadr[obj_j]), object_dadr=int(model.jnt_dofadr[obj_j]),
-        component_body=comp_body,
-        component_qadr=int(model.jnt_qposadr[comp_j]) if comp is not None else -1,
-        component_dadr=int(model.jnt_dofadr[comp_j]) if comp is not None else -1,
-        tool_body=tool_body, tool_mocap=int(model.body_mocapid[tool_body]),
-        eq_place=_id(E, "place"), eq_grasp_object=_id(E, "grasp_object"),
-        eq_grasp_component=_id(E, "grasp_component") if comp is not None else -1,
-        eq_attach=_id(E, "attach") if comp is not None else -1,
-        sensor_force_adr=int(model.sensor_adr[fs]), sensor_torque_adr=int(model.sensor_adr[ts]),
-        sensor_site=_id(S, "ft_sensor"), hands=hidx, geom_hand=geom_hand,
-        object_pos0=pos0, object_quat0=quat0, object_mass_kg=body_mass, object_cog_obj=np.asarray(body_cog),
-        component_mass_kg=comp.mass_kg if comp is not None else 0.0,
-        total_mass_kg=geometry.fixture_mass_kg + pad_mass_sum + total_product_mass)
+    xml = _mjcf(config, assets, fixture, world, equal)
+    model = _compile(xml, stage)
+    index = _index(model, hands, surfaces, comp, config, geometry, place, body_mass, body_cog,
+                   total_product_mass)
     return BuiltModel(xml=xml, model=model, index=index)
