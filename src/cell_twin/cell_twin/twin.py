@@ -24,6 +24,12 @@ timestep and then runs the suction logic:
 Support loss is judged from the motion of the product relative to its pads
 (:meth:`CellTwin.support_state`), never from the planner's model.
 
+:class:`CellTwin` keeps the state (model and data, seals and latches, the grasp, the loads, the
+events) and the order of things in a step. The rules it applies are plain functions in their own
+modules: :mod:`cell_twin.suction` (sealing, break criteria), :mod:`cell_twin.loads` (applied
+wrench, tool press, grasp limits), :mod:`cell_twin.support` (support judgement) and
+:mod:`cell_twin.constraint_forces` (the wrenches read from the solver).
+
 The twin is not thread-safe: drive it from one thread (the ROS node's simulation loop).
 """
 from __future__ import annotations
@@ -35,35 +41,17 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import mujoco
 import numpy as np
 
+from .constraint_forces import body_wrench, hand_wrenches, pad_wrenches, weld_blocks
 from .errors import TwinSpecError, TwinStateError
+# the underscored names stay importable from here (cell_twin.experiments imports them)
+from .frames import cross3 as _cross3, quat_of as _quat_of, rot_of as _rot_of
+from .loads import Press, Wrench, grip_detach_reason, object_wrench, press_wrench
 from .model_builder import BIT_PAD, BuiltModel, build_model
 from .spec import CellGeometry, HandSpec, StageSpec, TwinConfig, _as_list, _vec
+from .suction import SEAL_MAX_PENETRATION_M, seal_overload, seal_weld
+from .support import SupportState, judge_support, pads_in_object
 
-# a pad pressed deeper than this into the surface first yields (contact) before it seals
-SEAL_MAX_PENETRATION_M = 0.0005
-_EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-_CONTACT_TYPES = (int(mujoco.mjtConstraint.mjCNSTR_CONTACT_PYRAMIDAL),
-                  int(mujoco.mjtConstraint.mjCNSTR_CONTACT_ELLIPTIC),
-                  int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS))
-
-
-def _quat_of(rot: np.ndarray) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot, dtype=float).reshape(9))
-    return q
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross is slow on tiny arrays)."""
-    a0, a1, a2 = a
-    b0, b1, b2 = b
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
-def _rot_of(quat: Sequence[float]) -> np.ndarray:
-    r = np.zeros(9)
-    mujoco.mju_quat2Mat(r, np.asarray(quat, dtype=float))
-    return r.reshape(3, 3)
+__all__ = ["CellTwin", "TwinEvent", "SupportState", "SEAL_MAX_PENETRATION_M"]
 
 
 @dataclass
@@ -81,39 +69,6 @@ class TwinEvent:
     hand_id: Optional[int]
     reason: str
     wrench: Optional[np.ndarray] = None
-
-
-@dataclass
-class SupportState:
-    """How the product sits on the fixture relative to the reference taken after placement.
-
-    Attributes:
-        lost: support lost (``reason`` says how).
-        reason: ``"lift-off"`` (every hand with a surface above it has lost contact, tilt below
-            ``support.tilt_rad``), ``"tipping"`` (some or all hands lost contact and the product tilted
-            by more than ``support.tilt_rad``),
-            ``"slip"`` (at least two hands, or all in contact if fewer, slid more than
-            ``support.slip_m`` relative to the product surface), or ``None``.
-        displacement_m: CoG translation since the reference.
-        tilt_rad: rotation of the product's z axis since the reference.
-        yaw_rad: rotation about z since the reference.
-        gaps_m: (n,) per hand, distance of the pad top below the product surface (> 0 = separated;
-            NaN for a hand with no surface above it).
-        slides_m: (n,) per hand, sliding of the pad over the surface since the reference.
-        sealed: per hand seal state; unsealed_hands, lifted_hands, slipped_hands: hand ids.
-    """
-
-    lost: bool
-    reason: Optional[str]
-    displacement_m: float
-    tilt_rad: float
-    yaw_rad: float
-    gaps_m: np.ndarray
-    slides_m: np.ndarray
-    sealed: List[bool]
-    unsealed_hands: List[int]
-    lifted_hands: List[int]
-    slipped_hands: List[int]
 
 
 class CellTwin:
@@ -155,8 +110,8 @@ class CellTwin:
         self._attach_over = 0
         self._grasp: Optional[str] = None
         self._attached = self._component_present
-        self._ext: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, str]] = None
-        self._press: Optional[Tuple[np.ndarray, float, float]] = None
+        self._ext: Optional[Wrench] = None
+        self._press: Optional[Press] = None
         self._listeners: List[Callable[[int, bool, str], None]] = []
         self.events: List[TwinEvent] = []
         self._ref_cog = None
@@ -249,7 +204,7 @@ class CellTwin:
         d, ix = self.data, self.index
         self._ref_cog = d.xipos[ix.object_body].copy()
         self._ref_rot = d.xmat[ix.object_body].reshape(3, 3).copy()
-        self._ref_pad_obj = self._pads_in_object()
+        self._ref_pad_obj = pads_in_object(d, ix)
 
     # ------------------------------------------------------------------ stepping
     @property
@@ -278,71 +233,9 @@ class CellTwin:
         """Advance ``seconds`` of simulated time."""
         self.step(max(0, int(round(float(seconds) / self._dt))))
 
-    # ------------------------------------------------------------------ constraint-force bookkeeping
-    def _row_labels(self) -> np.ndarray:
-        """Per constraint row: hand list index (seal weld or ring contact), or -1."""
-        d, ix = self.data, self.index
-        nefc = d.nefc
-        lab = -np.ones(nefc, dtype=int)
-        if nefc == 0:
-            return lab
-        types = d.efc_type[:nefc]
-        ids = d.efc_id[:nefc]
-        eqm = types == _EQ
-        if np.any(eqm):
-            eq_ids = ids[eqm]
-            hl = -np.ones(eq_ids.shape, dtype=int)
-            for k, e in enumerate(self._seal_eq):
-                hl[eq_ids == e] = k
-            lab[eqm] = hl
-        cm = np.isin(types, _CONTACT_TYPES)
-        if np.any(cm):
-            cg = d.contact.geom[ids[cm]]
-            lab[cm] = np.maximum(ix.geom_hand[cg[:, 0]], ix.geom_hand[cg[:, 1]])
-        return lab
-
-    def _eq_rows(self, eq: int) -> np.ndarray:
-        d = self.data
-        nefc = d.nefc
-        return (d.efc_type[:nefc] == _EQ) & (d.efc_id[:nefc] == eq)
-
-    def _gen_force(self, rows: np.ndarray, dofs: slice) -> np.ndarray:
-        d = self.data
-        nefc = d.nefc
-        if nefc == 0 or not np.any(rows):
-            return np.zeros(6)
-        J = d.efc_J[:nefc * self.model.nv].reshape(nefc, self.model.nv)
-        return J[rows, dofs].T @ d.efc_force[:nefc][rows]
-
-    def _body_wrench(self, gen: np.ndarray, body: int) -> Tuple[np.ndarray, np.ndarray]:
-        """Free-joint generalized force -> (force world, torque world about the body origin)."""
-        rot = self.data.xmat[body].reshape(3, 3)
-        return gen[:3].copy(), rot @ gen[3:]
-
-    def _hand_wrenches_all(self) -> np.ndarray:
-        labels = self._row_labels()
-        out = np.zeros((len(self.hands), 6))
-        for k in range(len(self.hands)):
-            rows = labels == k
-            if np.any(rows):
-                out[k] = self._pad_wrenches(np.array([k]), self._gen_force(rows, self._od)[None, :])[0]
-        return out
-
     # ------------------------------------------------------------------ per-step logic
-    def _weld_blocks(self, dofs: slice) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        """Generalized force of each active weld on ``dofs``: (eq ids (m,), forces (m, 6)).
-
-        Every equality of the model is a weld, i.e. 6 consecutive constraint rows at the top of efc.
-        """
-        d = self.data
-        ne = int(d.ne)
-        if ne == 0:
-            return None, None
-        nv = self.model.nv
-        J = d.efc_J[:ne * nv].reshape(ne, nv)
-        w = (J[:, dofs] * d.efc_force[:ne, None]).reshape(ne // 6, 6, 6).sum(axis=1)
-        return d.efc_id[:ne:6], w
-
+    # (the rules are in suction.py and loads.py, the solver read-out in constraint_forces.py; this
+    # keeps the state: seals, latches, confirmation counters, the grasp, and the events)
     def _post_step(self):
         cfg = self.config
         d, ix = self.data, self.index
@@ -350,7 +243,7 @@ class CellTwin:
         sealed = self._sealed
         eq_ids = w_obj = None
         if any(sealed) or self._grasp == "object" or self._attached:
-            eq_ids, w_obj = self._weld_blocks(self._od)
+            eq_ids, w_obj = weld_blocks(self.model, d, self._od)
         # ---- seal breaks
         if any(sealed) and eq_ids is not None:
             ks = [k for k in range(len(sealed)) if sealed[k]]
@@ -358,26 +251,17 @@ class CellTwin:
             sel = np.searchsorted(eq_ids, want)          # active equalities come in id order
             sel = np.minimum(sel, len(eq_ids) - 1)
             if np.array_equal(eq_ids[sel], want):
-                wrench = self._pad_wrenches(np.asarray(ks), w_obj[sel])
+                wrench = pad_wrenches(d, ix.object_body, self._pad_bodies[np.asarray(ks)], w_obj[sel])
                 p = self._hand_par
-                fn = wrench[:, 2]
-                cap = fn + p["f_suc"][ks]
-                shear = np.hypot(wrench[:, 0], wrench[:, 1])
-                bend = np.hypot(wrench[:, 3], wrench[:, 4])
-                tension = -fn > p["f_suc"][ks]
-                slide = shear > p["mu"][ks] * cap
-                twist = np.abs(wrench[:, 5]) > p["t_suc"][ks]
-                peel = (bend > cap * p["r_suc"][ks]) if cfg.seal.peel else np.zeros(len(ks), bool)
-                bad = tension | slide | twist | peel
+                reasons = seal_overload(wrench, p["f_suc"][ks], p["t_suc"][ks], p["r_suc"][ks], p["mu"][ks],
+                                        cfg.seal.peel)
                 for j, k in enumerate(ks):
-                    if not bad[j]:
+                    if reasons[j] is None:
                         self._over[k] = 0
                         continue
                     self._over[k] += 1
                     if self._over[k] >= confirm:
-                        reason = ("tension" if tension[j] else "shear" if slide[j] else
-                                  "torsion" if twist[j] else "peel")
-                        self._unseal(k, reason, wrench[j], latch=True)
+                        self._unseal(k, reasons[j], wrench[j], latch=True)
         # ---- seal attempts
         for k in range(len(sealed)):
             if self._vacuum[k] and not sealed[k] and not self._latched[k]:
@@ -387,7 +271,7 @@ class CellTwin:
             if self._grasp == "object":
                 self._check_grip(confirm, eq_ids, w_obj)
             else:
-                self._check_grip(confirm, *self._weld_blocks(self._cd))
+                self._check_grip(confirm, *weld_blocks(self.model, d, self._cd))
         # ---- attachment
         if self._attached and eq_ids is not None:
             hit = np.nonzero(eq_ids == ix.eq_attach)[0]
@@ -403,23 +287,8 @@ class CellTwin:
                 else:
                     self._attach_over = 0
 
-    def _pad_wrenches(self, ks: np.ndarray, gen: np.ndarray) -> np.ndarray:
-        """(m, 6) pad-frame wrench on the object for hands ``ks`` from object-DOF generalized forces."""
-        d, ix = self.data, self.index
-        ob = ix.object_body
-        ro = d.xmat[ob].reshape(3, 3)
-        f = gen[:, :3]
-        t = gen[:, 3:] @ ro.T                          # torque about the object origin, world
-        pads = self._pad_bodies[ks]
-        r = d.xpos[ob] - d.xpos[pads]                  # object origin relative to pad centre
-        t = t + np.stack([r[:, 1] * f[:, 2] - r[:, 2] * f[:, 1],
-                          r[:, 2] * f[:, 0] - r[:, 0] * f[:, 2],
-                          r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]], axis=1)
-        rp = d.xmat[pads].reshape(-1, 3, 3)
-        return np.concatenate([np.einsum("kji,kj->ki", rp, f), np.einsum("kji,kj->ki", rp, t)], axis=1)
-
     def _check_grip(self, confirm: int, eq_ids, w):
-        d, ix, gc = self.data, self.index, self.config.grip
+        d, ix = self.data, self.index
         if self._grasp == "object":
             eq, body = ix.eq_grasp_object, ix.object_body
         else:
@@ -430,19 +299,9 @@ class CellTwin:
         if hit.size == 0:
             return
         gen = w[hit[0]]
-        f_w, t_o = self._body_wrench(gen, body)
+        f_w, t_o = body_wrench(d, gen, body)
         t_tcp = t_o + _cross3(d.xpos[body] - d.mocap_pos[ix.tool_mocap], f_w)
-        qw, qx, qy, qz = d.mocap_quat[ix.tool_mocap]
-        z_tool = (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
-        fx, fy, fz = f_w
-        pull_out = -(fx * z_tool[0] + fy * z_tool[1] + fz * z_tool[2])
-        reason = None
-        if pull_out > gc.pull_out_force_n:
-            reason = "pull_out_force_n"
-        elif math.sqrt(fx * fx + fy * fy + fz * fz) > gc.max_force_n:
-            reason = "max_force_n"
-        elif math.sqrt(float(t_tcp @ t_tcp)) > gc.max_torque_nm:
-            reason = "max_torque_nm"
+        reason = grip_detach_reason(f_w, t_tcp, d.mocap_quat[ix.tool_mocap], self.config.grip)
         if reason is None:
             self._grip_over = 0
             return
@@ -453,33 +312,18 @@ class CellTwin:
             self._grip_over = 0
             self._emit(TwinEvent(self.time, "grip-detach", None, reason, np.concatenate([f_w, t_tcp])))
 
-    def _pads_in_object(self) -> np.ndarray:
-        d, ix = self.data, self.index
-        po = d.xpos[ix.object_body]
-        ro = d.xmat[ix.object_body].reshape(3, 3)
-        return np.array([ro.T @ (d.xpos[h.pad_body] - po) for h in ix.hands])
-
     def _try_seal(self, k: int, quiet: bool = False) -> bool:
         d, ix, cfg = self.data, self.index, self.config
         hi = ix.hands[k]
         if hi.surface_z_obj is None:
             return False
         h = self.hands[k]
-        po = d.xpos[ix.object_body]
-        ro = d.xmat[ix.object_body].reshape(3, 3)
-        p = d.xpos[hi.pad_body]
-        rp = d.xmat[hi.pad_body].reshape(3, 3)
-        pad_obj = ro.T @ (p - po)
-        gap = hi.surface_z_obj - pad_obj[2]
-        if gap > cfg.seal.seal_gap_m or gap < -SEAL_MAX_PENETRATION_M:
+        weld = seal_weld(d.xpos[ix.object_body], d.xmat[ix.object_body].reshape(3, 3), d.xpos[hi.pad_body],
+                         d.xmat[hi.pad_body].reshape(3, 3), hi.surface_z_obj, h, cfg.seal.seal_gap_m,
+                         cfg.contact.patch_margin_m)
+        if weld is None:
             return False
-        if np.linalg.norm(pad_obj[:2] - h.position_obj[:2]) > h.r_phy_m + cfg.contact.patch_margin_m - h.r_suc_m:
-            return False
-        if float(rp[:, 2] @ ro[:, 2]) < math.cos(0.2):
-            return False
-        anchor = np.array([pad_obj[0], pad_obj[1], hi.surface_z_obj])
-        relpos = rp.T @ (po + ro @ anchor - p)
-        relquat = _quat_of(rp.T @ ro)
+        anchor, relpos, relquat = weld
         e = hi.seal_eq
         self.model.eq_data[e, 0:3] = anchor
         self.model.eq_data[e, 3:6] = relpos
@@ -581,36 +425,11 @@ class CellTwin:
         """Current force of :meth:`tool_press`, N (0 when not in contact)."""
         if self._press is None:
             return 0.0
-        return float(np.linalg.norm(self._press_wrench()[0]))
-
-    def _press_wrench(self):
-        d, ix = self.data, self.index
-        pt, k, tq, fmax = self._press
-        ro = d.xmat[ix.object_body].reshape(3, 3)
-        p_w = d.xpos[ix.object_body] + ro @ pt
-        z_t = _rot_of(d.mocap_quat[ix.tool_mocap])[:, 2]
-        pen = float((d.mocap_pos[ix.tool_mocap] - p_w) @ z_t)
-        if pen <= 0.0:
-            return np.zeros(3), np.zeros(3), p_w
-        return min(k * pen, fmax) * z_t, tq * z_t, p_w
+        return float(np.linalg.norm(press_wrench(self.data, self.index, self._press)[0]))
 
     def _apply_ext(self):
         d, ix = self.data, self.index
-        ro = d.xmat[ix.object_body].reshape(3, 3)
-        com = d.xipos[ix.object_body]
-        f_tot = np.zeros(3)
-        t_tot = np.zeros(3)
-        if self._ext is not None:
-            pt, f, t, frame = self._ext
-            if frame == "object":
-                f, t = ro @ f, ro @ t
-            p_w = d.xpos[ix.object_body] + ro @ pt
-            f_tot += f
-            t_tot += t + _cross3(p_w - com, f)
-        if self._press is not None:
-            f, t, p_w = self._press_wrench()
-            f_tot += f
-            t_tot += t + _cross3(p_w - com, f)
+        f_tot, t_tot = object_wrench(d, ix, self._ext, self._press)
         d.xfrc_applied[ix.object_body, :3] = f_tot
         d.xfrc_applied[ix.object_body, 3:] = t_tot
 
@@ -715,7 +534,9 @@ class CellTwin:
 
     def hand_wrenches(self) -> np.ndarray:
         """(n, 6) wrench each pad exerts on the product, pad frame at the pad centre: Fx, Fy, Fn, Mx, My, Mz."""
-        return self._hand_wrenches_all()
+        ix = self.index
+        return hand_wrenches(self.model, self.data, self._seal_eq, ix.geom_hand, ix.object_body,
+                             self._pad_bodies, self._od)
 
     def object_pose(self) -> Tuple[np.ndarray, np.ndarray]:
         """(pos (3,), quat (4,) w x y z) of the object frame in the world."""
@@ -746,40 +567,11 @@ class CellTwin:
         """Support of the product relative to the reference (see :class:`SupportState`)."""
         if self._ref_cog is None:
             raise TwinStateError("no support reference yet: call place() or reset_reference() first")
-        d, ix, th = self.data, self.index, self.config.support
-        rot = d.xmat[ix.object_body].reshape(3, 3)
-        rel = self._ref_rot.T @ rot
-        tilt = math.acos(max(-1.0, min(1.0, float(self._ref_rot[:, 2] @ rot[:, 2]))))
-        yaw = math.atan2(rel[1, 0], rel[0, 0])
-        disp = float(np.linalg.norm(d.xipos[ix.object_body] - self._ref_cog))
-        pads = self._pads_in_object()
-        n = len(self.hands)
-        gaps = np.full(n, np.nan)
-        slides = np.linalg.norm(pads[:, :2] - self._ref_pad_obj[:, :2], axis=1)
-        active = np.zeros(n, dtype=bool)
-        for k, hi in enumerate(ix.hands):
-            if hi.surface_z_obj is not None:
-                gaps[k] = hi.surface_z_obj - pads[k, 2]
-                active[k] = True
-        lifted = active & (np.nan_to_num(gaps, nan=-1.0) > th.liftoff_m)
-        contact = active & ~lifted
-        slipped = contact & (slides > th.slip_m)
-        reason = None
-        if np.any(active) and np.all(lifted[active]):
-            reason = "tipping" if tilt > th.tilt_rad else "lift-off"
-        elif np.any(lifted) and tilt > th.tilt_rad:
-            reason = "tipping"
-        else:
-            need = min(2, int(np.count_nonzero(contact)))
-            if need > 0 and np.count_nonzero(slipped) >= need:
-                reason = "slip"
-        ids = [h.id for h in self.hands]
-        return SupportState(
-            lost=reason is not None, reason=reason, displacement_m=disp, tilt_rad=tilt, yaw_rad=yaw,
-            gaps_m=gaps, slides_m=slides, sealed=list(self._sealed),
-            unsealed_hands=[ids[k] for k in range(n) if not self._sealed[k]],
-            lifted_hands=[ids[k] for k in range(n) if lifted[k]],
-            slipped_hands=[ids[k] for k in range(n) if slipped[k]])
+        d, ix = self.data, self.index
+        return judge_support(d.xmat[ix.object_body].reshape(3, 3), d.xipos[ix.object_body], pads_in_object(d, ix),
+                             self._ref_rot, self._ref_cog, self._ref_pad_obj,
+                             [hi.surface_z_obj for hi in ix.hands], [h.id for h in self.hands], self._sealed,
+                             self.config.support)
 
     # ------------------------------------------------------------------ stages
     def remove_component(self):
