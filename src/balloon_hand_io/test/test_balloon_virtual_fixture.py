@@ -1,62 +1,12 @@
-"""Simulator physics (profile, vacuum, sealing) and fault injection over the bus."""
-import math
+"""The simulator's bus harness (sim/virtual_fixture.py): the sealing rule, step listeners, argument
+checks. The devices have their own tests (test_balloon_sim_*.py)."""
 import secrets
 import time
 
 import pytest
 
-from balloon_hand_io.canopen_devices import Valve
 from balloon_hand_io.config import BusConfig, FixtureConfig
-from balloon_hand_io.errors import SdoAbortError
-from balloon_hand_io.sim.control_client import SimControlClient
-from balloon_hand_io.sim.virtual_fixture import VirtualFixture, profile_step
-
-
-def _run_profile(start, target, vmax, acc, dt=0.001):
-    demand, vel, t, peak = start, 0.0, 0.0, 0.0
-    while True:
-        demand, vel, arrived = profile_step(demand, vel, target, vmax, acc, acc, dt)
-        t += dt
-        peak = max(peak, abs(vel))
-        if arrived:
-            return demand, t, peak
-        assert t < 100
-
-
-@pytest.mark.parametrize("distance, vmax, acc", [(0.05, 0.1, 2.0), (-0.03, 0.02, 0.2), (0.001, 0.1, 2.0)])
-def test_profile_reaches_target_within_trapezoid_time(distance, vmax, acc):
-    end, t, peak = _run_profile(0.0, distance, vmax, acc)
-    d = abs(distance)
-    ideal = d / vmax + vmax / acc if d > vmax ** 2 / acc else 2 * math.sqrt(d / acc)   # trapezoid / triangle
-    assert end == distance
-    assert peak <= vmax + 1e-12
-    assert abs(t - ideal) <= 0.02 * ideal + 0.002
-
-
-def test_pressure_builds_only_when_sealed(rig):
-    f, sim = rig.fixture, rig.sim
-    sim.set_sealed(1, True)
-    sim.set_sealed(2, False)
-    start = time.monotonic()
-    out = f.grip([1], timeout_s=1.0)
-    took = time.monotonic() - start
-    s = rig.config.simulation
-    ideal = s.evacuation_time_constant_s * math.log(s.supply_pressure_pa / (s.supply_pressure_pa + 40e3))
-    assert out.success and ideal <= took <= ideal + 0.1
-    out = f.grip([2], timeout_s=0.4)
-    assert not out.success and out.holding == {2: False}
-    assert out.pressures_pa[2] == pytest.approx(s.unsealed_pressure_pa, abs=50)
-    assert sim.hand(2).valve == Valve.VACUUM                  # a failed grip leaves the vacuum on
-
-
-def test_leak_settles_between_supply_and_zero(rig):
-    rig.sim.set_sealed(3, True)
-    assert rig.fixture.grip([3]).success
-    rig.sim.vacuum_leak(3, 200e3)
-    time.sleep(0.6)                                           # 5 time constants
-    s = rig.config.simulation
-    expected = s.supply_pressure_pa + 200e3 * s.evacuation_time_constant_s    # balance of ejector and leak
-    assert rig.sim.hand(3).pressure_pa == pytest.approx(expected, rel=0.08)
+from balloon_hand_io.sim.virtual_fixture import VirtualFixture
 
 
 def test_auto_seal_rule_and_override(rig):
@@ -89,28 +39,6 @@ def test_step_listener_sees_every_physics_step(rig):
     time.sleep(0.2)
     assert 0.2 * rig.config.simulation.physics_rate_hz * 0.6 <= len(seen)
     assert set(seen[-1].hands) == {1, 2, 3}
-
-
-def test_fault_injection_over_the_bus_through_the_control_node(rig):
-    with SimControlClient.connect(rig.bus) as client:
-        client.inject_drive_fault(2, 0x4310, persistent=True)
-        assert rig.sim.hand(2).drive_state == "FAULT" and rig.sim.hand(2).drive_error_code == 0x4310
-        assert client.drive_fault_code(2) == 0x4310
-        client.set_sealed(1, True)
-        assert rig.sim.hand(1).sealed
-        client.vacuum_leak(1, 1234)
-        assert rig.sim._io.leak[1] == 1234
-        client.stop_heartbeat(13)
-        assert rig.sim.snapshot().heartbeats[13] is False
-        client.resume_heartbeat(13)
-        client.bus_gone(0.3)
-        time.sleep(0.1)
-        assert not rig.sim.snapshot().bus_up
-        time.sleep(0.35)
-        assert rig.sim.snapshot().bus_up
-        with pytest.raises(SdoAbortError) as info:
-            client.set_sealed(7, True)                        # no hand 7
-        assert info.value.code == 0x06090030
 
 
 def test_api_validates_arguments(rig):

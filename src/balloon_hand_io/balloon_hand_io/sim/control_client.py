@@ -29,7 +29,7 @@ from canopen.sdo import SdoAbortedError, SdoCommunicationError
 from ..canopen_devices import open_network
 from ..config import BusConfig
 from ..errors import SdoAbortError, SdoTimeoutError
-from .virtual_fixture import BUS_GONE_FOREVER, SEAL_AUTO, SEAL_OPEN, SEAL_SEALED, control_dictionary
+from .control_node import BUS_GONE_FOREVER, SEAL_AUTO, SEAL_OPEN, SEAL_SEALED, control_dictionary
 
 __all__ = ["SimControlClient", "DEFAULT_CONTROL_NODE_ID"]
 
