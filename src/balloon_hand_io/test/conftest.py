@@ -1,11 +1,18 @@
 """Shared fixtures of balloon_hand_io's tests: a fast parameter file and an in-process rig
-(simulated devices and the master on a private python-can ``virtual`` channel)."""
+(simulated devices and the master on a private python-can ``virtual`` channel). Plain helpers
+live in balloon_test_helpers.py."""
 import copy
 import itertools
+import os
 import secrets
+import sys
 
 import pytest
 import yaml
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+if _HERE not in sys.path:                   # --import-mode=importlib: the helpers' folder is not on the path
+    sys.path.insert(0, _HERE)
 
 from balloon_hand_io.config import BusConfig, FixtureConfig, default_config_path
 from balloon_hand_io.fixture import Fixture
