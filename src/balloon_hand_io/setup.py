@@ -24,7 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "balloon_hand_io = balloon_hand_io.balloon_hand_io_node:main",
+            "balloon_hand_io = balloon_hand_io.entry_points:balloon_hand_io",
             "balloon-hand-sim = balloon_hand_io.sim.sim_cli:main",
         ],
     },

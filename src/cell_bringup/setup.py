@@ -24,7 +24,7 @@ setup(
     entry_points={
         "console_scripts": [
             "cell-ctl = cell_bringup.cell_ctl:main",
-            "cell_sequencer = cell_bringup.cell_sequencer_node:main",
+            "cell_sequencer = cell_bringup.entry_points:cell_sequencer",
             "cell-bringup = cell_bringup.bringup:main",
             "cell-demo = cell_bringup.demo:main",
         ],

@@ -24,7 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "recorder = cell_recorder.recorder_node:main",
+            "recorder = cell_recorder.entry_points:recorder",
             "cell-bag = cell_recorder.cli:main",
         ],
     },

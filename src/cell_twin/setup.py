@@ -22,7 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "cell_twin = cell_twin.cell_twin_node:main",
+            "cell_twin = cell_twin.entry_points:cell_twin",
         ],
     },
 )

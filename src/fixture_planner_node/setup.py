@@ -25,7 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "fixture-planner = fixture_planner_node.cli:main",
-            "planner = fixture_planner_node.planner_node:main",
+            "planner = fixture_planner_node.entry_points:planner",
         ],
     },
 )

@@ -24,7 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "ft_sensor = ft_sensor_node.ft_sensor_node:main",
+            "ft_sensor = ft_sensor_node.entry_points:ft_sensor",
             "dynpick-emulator = ft_sensor_node.sim.emulator_cli:main",
         ],
     },

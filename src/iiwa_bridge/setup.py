@@ -24,7 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "iiwa_bridge = iiwa_bridge.iiwa_bridge_node:main",
+            "iiwa_bridge = iiwa_bridge.entry_points:iiwa_bridge",
             "iiwa-virtual-screwdriver = iiwa_bridge.sim.virtual_screwdriver:main",
             "iiwa-virtual-hande = iiwa_bridge.sim.virtual_hande:main",
         ],

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import logging
 import threading
+from dataclasses import dataclass
 from typing import Optional
 
-from cell_common.node_main import run_node
+from cell_common.params import ParameterError, check_value, declare_parameters, param, parameter_errors
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -43,9 +43,34 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 ARM_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.VOLATILE)
-READ_ONLY = ("config_file", "can_interface", "can_channel", "can_bitrate", "simulate", "require_arming",
-             "arm_status_topic")
 _LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
+
+
+@dataclass(frozen=True)
+class BalloonHandIoParams:
+    """The node's parameters; the rates, holding_threshold_pa, grip_timeout_s and
+    arm_status_timeout_s may change while it runs."""
+
+    config_file: str = param("", "fixture YAML (hands, CANopen ids, limits); empty: the "
+                             "package's config/fixture.yaml")
+    can_interface: str = param("virtual", "python-can interface", choices=INTERFACES)
+    can_channel: str = param("", "CAN channel (udp_multicast: GROUP[:PORT]); empty: the "
+                             "interface's default")
+    can_bitrate: int = param(500000, "CAN bitrate (real hardware only)", unit="bit/s", ge=1)
+    simulate: bool = param(True, "run the simulated devices in this process")
+    state_rate_hz: float = param(20.0, "fixture/state publishing rate", unit="Hz", ge=10.0,
+                                 le=1000.0, read_only=False)
+    diagnostics_rate_hz: float = param(1.0, "/diagnostics publishing rate", unit="Hz", ge=0.1,
+                                       le=100.0, read_only=False)
+    holding_threshold_pa: float = param(0.0, "vacuum below which a hand holds; 0: the YAML "
+                                        "file's", unit="Pa", ge=0.0, read_only=False)
+    grip_timeout_s: float = param(0.0, "longest wait for a grip; 0: the YAML file's", unit="s",
+                                  ge=0.0, read_only=False)
+    require_arming: bool = param(True, "motion and valve commands need fixture/arm first")
+    arm_status_topic: str = param("iiwa/operation_active", "the arm's operation status "
+                                  "(std_msgs/Bool)", non_empty=True)
+    arm_status_timeout_s: float = param(0.5, "arm status older than this counts as unknown",
+                                        unit="s", gt=0.0, read_only=False)
 
 
 class _RosLogHandler(logging.Handler):
@@ -70,29 +95,17 @@ class BalloonHandIoNode(Node):
 
     def __init__(self):
         super().__init__("balloon_hand_io")
-        self.declare_parameter("config_file", "")
-        self.declare_parameter("can_interface", "virtual")
-        self.declare_parameter("can_channel", "")
-        self.declare_parameter("can_bitrate", 500000)
-        self.declare_parameter("simulate", True)
-        self.declare_parameter("state_rate_hz", 20.0)
-        self.declare_parameter("diagnostics_rate_hz", 1.0)
-        self.declare_parameter("holding_threshold_pa", 0.0)
-        self.declare_parameter("grip_timeout_s", 0.0)
-        self.declare_parameter("require_arming", True)
-        self.declare_parameter("arm_status_topic", "iiwa/operation_active")
-        self.declare_parameter("arm_status_timeout_s", 0.5)
-        p = {name: self.get_parameter(name).value for name in (
-            "config_file", "can_interface", "can_channel", "can_bitrate", "simulate", "state_rate_hz",
-            "diagnostics_rate_hz", "holding_threshold_pa", "grip_timeout_s", "require_arming",
-            "arm_status_topic", "arm_status_timeout_s")}
-        self._check_tunables(p)
-        config_path = p["config_file"] or str(default_config_path())
-        self.config: FixtureConfig = load_config(config_path)
-        self.bus = BusConfig(p["can_interface"], p["can_channel"], int(p["can_bitrate"]))
-        if p["simulate"] and self.bus.interface == "socketcan":
-            raise ConfigError("<parameters>", "simulate", True,
-                              "the simulator cannot run on socketcan; use virtual or udp_multicast")
+        p = declare_parameters(self, BalloonHandIoParams)
+        config_path = p.config_file or str(default_config_path())
+        with parameter_errors("config_file", config_path, (ConfigError, OSError)):
+            self.config: FixtureConfig = load_config(config_path)
+        try:
+            self.bus = BusConfig(p.can_interface, p.can_channel, p.can_bitrate)
+        except ConfigError as exc:
+            raise ParameterError(exc.field, exc.value, exc.reason) from None
+        if p.simulate and self.bus.interface == "socketcan":
+            raise ParameterError("simulate", True, "the simulator cannot run on socketcan; use "
+                                 "virtual or udp_multicast")
         self._log_handler = _RosLogHandler(self)
         lib_log = logging.getLogger("balloon_hand_io")
         lib_log.addHandler(self._log_handler)
@@ -100,13 +113,13 @@ class BalloonHandIoNode(Node):
         lib_log.propagate = False
 
         self.sim: Optional[VirtualFixture] = None
-        if p["simulate"]:
+        if p.simulate:
             self.sim = VirtualFixture(self.config).start(self.bus)
-        self.fixture = Fixture(self.config, self.bus, holding_threshold_pa=p["holding_threshold_pa"] or None,
-                               grip_timeout_s=p["grip_timeout_s"] or None,
-                               require_arming=bool(p["require_arming"]),
-                               arm_status_timeout_s=p["arm_status_timeout_s"],
-                               arm_status_source=p["arm_status_topic"])
+        self.fixture = Fixture(self.config, self.bus, holding_threshold_pa=p.holding_threshold_pa or None,
+                               grip_timeout_s=p.grip_timeout_s or None,
+                               require_arming=p.require_arming,
+                               arm_status_timeout_s=p.arm_status_timeout_s,
+                               arm_status_source=p.arm_status_topic)
         self.fixture.on_fault.append(self._publish_fault)
         self.fixture.on_cleared.append(self._publish_clear)
         self._models: dict[int, str] = {}
@@ -122,7 +135,7 @@ class BalloonHandIoNode(Node):
         self.create_subscription(HandCommand, "fixture/command", self._on_command, 10, callback_group=group)
         self.create_service(Trigger, "fixture/reset_faults", self._on_reset, callback_group=group)
         self.create_service(SetBool, "fixture/arm", self._on_arm, callback_group=group)
-        self.create_subscription(Bool, p["arm_status_topic"], lambda msg: self.fixture.set_arm_status(msg.data),
+        self.create_subscription(Bool, p.arm_status_topic, lambda msg: self.fixture.set_arm_status(msg.data),
                                  ARM_STATUS_QOS, callback_group=group)
         self.apply_server = ActionServer(
             self, ApplyLayout, "fixture/apply_layout", execute_callback=self._execute_apply,
@@ -133,64 +146,36 @@ class BalloonHandIoNode(Node):
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         timers = MutuallyExclusiveCallbackGroup()
-        self.state_timer = self.create_timer(1.0 / p["state_rate_hz"], self._publish_state, callback_group=timers)
-        self.diag_timer = self.create_timer(1.0 / p["diagnostics_rate_hz"], self._publish_diagnostics,
+        self.state_timer = self.create_timer(1.0 / p.state_rate_hz, self._publish_state, callback_group=timers)
+        self.diag_timer = self.create_timer(1.0 / p.diagnostics_rate_hz, self._publish_diagnostics,
                                             callback_group=timers)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
 
         self.get_logger().info(
             f"balloon_hand_io parameters: config_file={config_path} can_interface={self.bus.interface} "
-            f"can_channel={self.bus.channel} can_bitrate={self.bus.bitrate} simulate={p['simulate']} "
-            f"state_rate_hz={p['state_rate_hz']} holding_threshold_pa={self.fixture.holding_threshold_pa} "
+            f"can_channel={self.bus.channel} can_bitrate={self.bus.bitrate} simulate={p.simulate} "
+            f"state_rate_hz={p.state_rate_hz} holding_threshold_pa={self.fixture.holding_threshold_pa} "
             f"grip_timeout_s={self.fixture.grip_timeout_s} require_arming={self.fixture.interlock.require_arming} "
-            f"arm_status_topic={p['arm_status_topic']} arm_status_timeout_s={p['arm_status_timeout_s']} "
+            f"arm_status_topic={p.arm_status_topic} arm_status_timeout_s={p.arm_status_timeout_s} "
             f"hands={self.config.hand_ids}")
         self.fixture.start_background(on_error=lambda exc: self.get_logger().error(
             f"fixture not connected: {exc}; retrying"))
 
     # ------------------------------------------------------------------ parameters
-    @staticmethod
-    def _check_tunables(p: dict) -> None:
-        if p.get("state_rate_hz") is not None and not 10.0 <= p["state_rate_hz"] <= 1000.0:
-            raise ConfigError("<parameters>", "state_rate_hz", p["state_rate_hz"], "must be in [10, 1000] Hz")
-        if p.get("diagnostics_rate_hz") is not None and not 0.1 <= p["diagnostics_rate_hz"] <= 100.0:
-            raise ConfigError("<parameters>", "diagnostics_rate_hz", p["diagnostics_rate_hz"],
-                              "must be in [0.1, 100] Hz")
-        for name in ("holding_threshold_pa", "grip_timeout_s"):
-            if p.get(name) is not None and p[name] < 0.0:
-                raise ConfigError("<parameters>", name, p[name], "must be >= 0 (0 = value from the YAML file)")
-        if p.get("arm_status_timeout_s") is not None and not p["arm_status_timeout_s"] > 0.0:
-            raise ConfigError("<parameters>", "arm_status_timeout_s", p["arm_status_timeout_s"], "must be > 0 s")
-        if p.get("arm_status_topic") is not None and not p["arm_status_topic"]:
-            raise ConfigError("<parameters>", "arm_status_topic", p["arm_status_topic"], "must not be empty")
-        if p.get("can_interface") is not None and p["can_interface"] not in INTERFACES:
-            raise ConfigError("<parameters>", "can_interface", p["can_interface"],
-                              f"must be one of {', '.join(INTERFACES)}")
-
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        for param in params:
-            if param.name in READ_ONLY:
-                return SetParametersResult(successful=False, reason=f"{param.name} is fixed at start-up")
-        try:
-            self._check_tunables({param.name: param.value for param in params})
-        except ConfigError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
-
     def _after_set_parameters(self, params) -> None:
         for param in params:
+            value = check_value(BalloonHandIoParams, param.name, param.value)   # checked on set
             if param.name == "holding_threshold_pa":
-                self.fixture.holding_threshold_pa = param.value or self.config.vacuum.holding_threshold_pa
+                self.fixture.holding_threshold_pa = value or self.config.vacuum.holding_threshold_pa
             elif param.name == "grip_timeout_s":
-                self.fixture.grip_timeout_s = param.value or self.config.vacuum.grip_timeout_s
+                self.fixture.grip_timeout_s = value or self.config.vacuum.grip_timeout_s
             elif param.name == "arm_status_timeout_s":
-                self.fixture.interlock.arm_status_timeout_s = float(param.value)
+                self.fixture.interlock.arm_status_timeout_s = value
             elif param.name == "state_rate_hz":
-                self.state_timer.timer_period_ns = int(1e9 / param.value)
+                self.state_timer.timer_period_ns = int(1e9 / value)
                 self.state_timer.reset()
             elif param.name == "diagnostics_rate_hz":
-                self.diag_timer.timer_period_ns = int(1e9 / param.value)
+                self.diag_timer.timer_period_ns = int(1e9 / value)
                 self.diag_timer.reset()
             self.get_logger().info(f"parameter {param.name} = {param.value}")
 
@@ -367,9 +352,11 @@ class BalloonHandIoNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(BalloonHandIoNode, args=args, num_threads=4,
-                    errors={ConfigError: (2, "balloon_hand_io: invalid configuration"),
-                            BalloonHandIoError: (1, "balloon_hand_io")})
+    """``python -m balloon_hand_io.balloon_hand_io_node``; the console script is
+    :func:`balloon_hand_io.entry_points.balloon_hand_io` (stop handlers before this module's imports)."""
+    from .entry_points import balloon_hand_io
+
+    return balloon_hand_io(args)
 
 
 if __name__ == "__main__":

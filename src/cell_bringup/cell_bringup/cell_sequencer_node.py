@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import dataclass
+from typing import List
 
 from builtin_interfaces.msg import Time
 from cell_common.futures import PROGRESS_S, wait_for_future
-from cell_common.node_main import run_node
 from cell_common.action_client import ActionClient
+from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -28,7 +30,6 @@ from fixture_msgs.action import Grip, RunOperation
 from std_srvs.srv import Trigger
 from fixture_msgs.msg import StageRequest, StageStatus, TrialMarker
 from fixture_msgs.srv import Reposition
-from fixture_planner_node.errors import FixturePlannerError
 from fixture_planner_node.products.loader import load_product
 
 from .protocol import ProtocolConfig, stage_trials
@@ -40,54 +41,69 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
-class SequencerConfigError(ValueError):
-    """A parameter of the sequencer is out of range (the node ends with exit code 2)."""
+_PROTOCOL = ProtocolConfig()
+
+
+@dataclass(frozen=True)
+class SequencerParams:
+    """The sequencer's parameters (fixed at start-up); the defaults are the paper's protocol."""
+
+    product: str = param("screwdriver", "the product: a built-in name or a product folder", non_empty=True)
+    quick: bool = param(False, "the short protocol of CI and make demo QUICK=1 (overrides the "
+                        "trial counts)")
+    component_trials: int = param(_PROTOCOL.component_trials, "trials per component operation", ge=0)
+    directional_trials: int = param(_PROTOCOL.directional_trials, "trials per directional test", ge=0)
+    directional_stage: int = param(_PROTOCOL.directional_stage, "the stage whose object the "
+                                   "directional tests load", ge=0)
+    screw_locations: int = param(-1, "screws tried per stage; -1: every screw of the stage", ge=-1)
+    reposition_noise_m: float = param(_PROTOCOL.reposition_noise_m, "planar placement error, "
+                                      "standard deviation", unit="m", ge=0.0)
+    reposition_noise_rad: float = param(_PROTOCOL.reposition_noise_rad, "yaw placement error, "
+                                        "standard deviation", unit="rad", ge=0.0)
+    reposition_timeout_s: float = param(30.0, "longest wait for cell/reposition", unit="s", gt=0.0)
+    operation_timeout_s: float = param(120.0, "longest wait for an iiwa/run_operation result",
+                                       unit="s", gt=0.0)
+    stationary_s: float = param(0.5, "the object is at rest this long after a trial", unit="s", ge=0.0)
+    directional_rate: float = param(0.0, "directional load rate; 0: the arm's default",
+                                    unit="m/s or rad/s", ge=0.0)
+    active_phases: List[str] = param(list(DEFAULT_ACTIVE_PHASES), "operation phases marked active "
+                                     "on cell/trial", non_empty=True)
+    seed: int = param(0, "placement-noise seed", ge=0)
+    # after each repositioning: grip again (the previous trial may have broken the seals) and
+    # clear the fixture faults whose cause is gone (a loss of support latches vacuum_lost), as
+    # the operator does on the real cell; a trial without repositioning clears them too
+    regrip_after_reposition: bool = param(True, "grip again and clear stale fixture faults after "
+                                          "each repositioning")
+    lease_rate_hz: float = param(10.0, "iiwa/operation_lease publishing rate", unit="Hz", ge=1.0, le=100.0)
+    # the bridge publishes iiwa/operation_active at 10 Hz: silence this long = bridge lost
+    bridge_timeout_s: float = param(2.0, "iiwa/operation_active silent this long: the bridge is "
+                                    "lost", unit="s", ge=0.2, le=60.0)
 
 
 class CellSequencerNode(Node):
     def __init__(self):
         super().__init__("cell_sequencer")
-        defaults = ProtocolConfig()
-        self.declare_parameter("product", "screwdriver")
-        self.declare_parameter("quick", False)
-        self.declare_parameter("component_trials", defaults.component_trials)
-        self.declare_parameter("directional_trials", defaults.directional_trials)
-        self.declare_parameter("directional_stage", defaults.directional_stage)
-        self.declare_parameter("screw_locations", -1)  # -1: every screw of the stage
-        self.declare_parameter("reposition_noise_m", defaults.reposition_noise_m)
-        self.declare_parameter("reposition_noise_rad", defaults.reposition_noise_rad)
-        self.declare_parameter("reposition_timeout_s", 30.0)
-        self.declare_parameter("operation_timeout_s", 120.0)
-        self.declare_parameter("stationary_s", 0.5)
-        self.declare_parameter("directional_rate", 0.0)  # 0: the arm's default [m/s] / [rad/s]
-        self.declare_parameter("active_phases", list(DEFAULT_ACTIVE_PHASES))
-        self.declare_parameter("seed", 0)
-        # after each repositioning: grip again (the previous trial may have broken the seals) and
-        # clear the fixture faults whose cause is gone (a loss of support latches vacuum_lost), as
-        # the operator does on the real cell; a trial without repositioning clears them too
-        self.declare_parameter("regrip_after_reposition", True)
-        self.declare_parameter("lease_rate_hz", 10.0)   # iiwa/operation_lease
-        # the bridge publishes iiwa/operation_active at 10 Hz: silence this long = bridge lost
-        self.declare_parameter("bridge_timeout_s", 2.0)
-
-        p = self.get_parameters_by_prefix("")
-        self.product = load_product(p["product"].value)
-        if p["quick"].value:
+        p = declare_parameters(self, SequencerParams)
+        with parameter_errors("product", p.product, (Exception,)):    # missing, or broken
+            self.product = load_product(p.product)
+        if not p.directional_stage < self.product.n_stages:
+            raise ParameterError("directional_stage", p.directional_stage, f"must be a stage of "
+                                 f"{self.product.name!r} in [0, {self.product.n_stages - 1}]")
+        if p.quick:
             self.protocol = ProtocolConfig.quick()
         else:
-            locations = p["screw_locations"].value
             self.protocol = ProtocolConfig(
-                component_trials=p["component_trials"].value,
-                directional_trials=p["directional_trials"].value,
-                directional_stage=p["directional_stage"].value,
-                screw_locations=None if locations < 0 else locations,
-                reposition_noise_m=p["reposition_noise_m"].value,
-                reposition_noise_rad=p["reposition_noise_rad"].value)
-        self.reposition_timeout_s = p["reposition_timeout_s"].value
-        self.operation_timeout_s = p["operation_timeout_s"].value
-        self.directional_rate = p["directional_rate"].value
-        self.seed = p["seed"].value
-        self.regrip = p["regrip_after_reposition"].value
+                component_trials=p.component_trials,
+                directional_trials=p.directional_trials,
+                directional_stage=p.directional_stage,
+                screw_locations=None if p.screw_locations < 0 else p.screw_locations,
+                reposition_noise_m=p.reposition_noise_m,
+                reposition_noise_rad=p.reposition_noise_rad)
+        self.reposition_timeout_s = p.reposition_timeout_s
+        self.operation_timeout_s = p.operation_timeout_s
+        self.directional_rate = p.directional_rate
+        self.seed = p.seed
+        self.regrip = p.regrip_after_reposition
 
         group = ReentrantCallbackGroup()
         self.trial_pub = self.create_publisher(TrialMarker, "cell/trial", RELIABLE)
@@ -96,24 +112,19 @@ class CellSequencerNode(Node):
         self.reposition_client = self.create_client(Reposition, "cell/reposition", callback_group=group)
         self.grip = ActionClient(self, Grip, "fixture/grip", callback_group=group)
         self.reset_faults = self.create_client(Trigger, "fixture/reset_faults", callback_group=group)
-        lease_rate = p["lease_rate_hz"].value
-        if not 1.0 <= lease_rate <= 100.0:
-            raise SequencerConfigError(f"parameter lease_rate_hz: {lease_rate!r} is not in [1, 100] Hz")
+        lease_rate = p.lease_rate_hz
         self.lease_pub = self.create_publisher(String, "iiwa/operation_lease",
                                                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         # always, not only while a goal is out: the bridge leases a goal only to a client whose
         # lease it already hears; its own group, so the lease goes out while other callbacks wait
         self.create_timer(1.0 / lease_rate, self._renew_lease, callback_group=MutuallyExclusiveCallbackGroup())
         self.create_subscription(StageRequest, "cell/stage", self.on_stage, RELIABLE, callback_group=group)
-        self.bridge_timeout_s = p["bridge_timeout_s"].value
-        if not 0.2 <= self.bridge_timeout_s <= 60.0:
-            raise SequencerConfigError(f"parameter bridge_timeout_s: {self.bridge_timeout_s!r} is not in [0.2, 60] s")
+        self.bridge_timeout_s = p.bridge_timeout_s
         self._bridge_heard_s = time.monotonic()
         self.create_subscription(Bool, "iiwa/operation_active", self._on_bridge_status,
                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
                                  callback_group=MutuallyExclusiveCallbackGroup())
-        self.runner = StageRunner(self, active_phases=p["active_phases"].value,
-                                  stationary_s=p["stationary_s"].value)
+        self.runner = StageRunner(self, active_phases=p.active_phases, stationary_s=p.stationary_s)
         self._stage = 0
         self._request: StageRequest | None = None      # the request of the stage last accepted
         self._last_status: StageStatus | None = None
@@ -298,9 +309,11 @@ class CellSequencerNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(CellSequencerNode, args=args,
-                    errors={SequencerConfigError: (2, "cell_sequencer: invalid parameter"),
-                            FixturePlannerError: (2, "cell_sequencer: invalid product")})
+    """``python -m cell_bringup.cell_sequencer_node``; the console script is
+    :func:`cell_bringup.entry_points.cell_sequencer` (stop handlers before this module's imports)."""
+    from .entry_points import cell_sequencer
+
+    return cell_sequencer(args)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""run_node: one way to stop for every node: SIGINT and SIGTERM alike, at any moment, exit 0."""
+"""run_node: one way to stop for every node: SIGINT and SIGTERM alike, at any moment, exit 0;
+a bad parameter exits 2 with one line, an unexpected error 1."""
 import signal
 import textwrap
 import time
@@ -24,7 +25,7 @@ NODE = textwrap.dedent('''
             print("DESTROYED", flush=True)
             return super().destroy_node()
 
-    sys.exit(run_node(Slow))
+    sys.exit(run_node(Slow, name="slow_start"))
 ''')
 
 
@@ -47,3 +48,42 @@ def test_a_second_signal_does_not_cut_the_shutdown_short(procs):
     node.popen.send_signal(signal.SIGINT)                       # while destroy_node runs
     assert node.popen.wait(20) == 0, node.output
     assert "DESTROYED" in node.output and "Traceback" not in node.output
+
+
+BAD = textwrap.dedent('''
+    import sys
+    from dataclasses import dataclass
+    from rclpy.node import Node
+    from cell_common.node_main import run_node
+    from cell_common.params import declare_parameters, param
+
+    @dataclass(frozen=True)
+    class P:
+        rate_hz: float = param(10.0, "rate", unit="Hz", gt=0.0)
+
+    class Bad(Node):
+        def __init__(self):
+            super().__init__("bad")
+            declare_parameters(self, P)
+            if sys.argv[1] == "bug":
+                raise RuntimeError("a bug")
+            print("SPINNING", flush=True)
+
+    sys.exit(run_node(Bad, name="bad", args=sys.argv[2:]))
+''')
+
+
+@pytest.mark.parametrize("case,code,line", [
+    ("param", 2, "bad: invalid configuration: parameter rate_hz = -1.0: must be a finite number > 0 Hz"),
+    ("bug", 1, "bad: internal error: RuntimeError: a bug"),
+])
+def test_a_bad_parameter_exits_2_with_one_line_and_a_bug_exits_1(procs, case, code, line):
+    args = ["--ros-args", "-p", "rate_hz:=-1.0"] if case == "param" else []
+    node = procs.python("-c", BAD, case, *args, name="node")
+    assert node.popen.wait(20) == code, node.output
+    node.wait_for_line("^" + line.replace("(", r"\(").replace(")", r"\)") + "$", timeout_s=5)
+    if case == "param":
+        assert "Traceback" not in node.output
+        assert [l for l in node.output.splitlines() if l.startswith("bad:")] == ["bad: starting", line]
+    else:
+        assert "Traceback" in node.output                 # a bug keeps its traceback

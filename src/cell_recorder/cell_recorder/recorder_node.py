@@ -26,15 +26,15 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from cell_common.node_main import run_node
-from rcl_interfaces.msg import ParameterDescriptor
+from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
 from rclpy.node import Node
 
-from cell_recorder.errors import CellRecorderError, ConfigError
+from cell_recorder.errors import CellRecorderError
 from cell_recorder.mcap_bag import BagWriter
 from cell_recorder.ros_types import message_class, qos_spec, subscription_qos
 
@@ -42,15 +42,28 @@ DEFAULT_TOPICS = ["ft_sensor/wrench", "cell/trial", "cell/stage", "fixture/layou
                   "fixture/state", "fixture/fault", "joint_states", "/diagnostics"]
 
 
-def _ro(text: str, number: bool = False) -> ParameterDescriptor:
-    # number: "flush_period_s:=1" (an integer) is accepted as 1.0
-    return ParameterDescriptor(description=text, read_only=True, dynamic_typing=number)
+def _plain_name(name: str) -> Optional[str]:
+    if "/" in name or name in (".", ".."):
+        return "must be a plain directory name"
+    return None
 
 
-def _float(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
-    return float(value)
+@dataclass(frozen=True)
+class RecorderParams:
+    """The recorder's parameters (all fixed at start-up)."""
+
+    topics: List[str] = param(DEFAULT_TOPICS, "topics to record; relative names resolve in the "
+                              "node's namespace", non_empty=True)
+    output_dir: str = param("bags", "directory of the bags; relative to the working directory",
+                            non_empty=True)
+    bag_name: str = param("", "bag directory name; empty: cell_<YYYYmmdd_HHMMSS>",
+                          check=lambda v: _plain_name(v) if v else None,
+                          rule="a plain directory name")
+    flush_period_s: float = param(0.5, "longest time data stays unflushed", unit="s", gt=0.0, le=1.0)
+    chunk_size_kib: int = param(256, "MCAP chunk size limit", unit="KiB", ge=1)
+    compression: str = param("none", "chunk compression", choices=("none", "zstd", "lz4"))
+    qos_depth: int = param(0, "keep-last depth of the subscriptions; 0: keep all", ge=0)
+    discovery_period_s: float = param(0.5, "graph polling period", unit="s", gt=0.0)
 
 
 class RecorderNode(Node):
@@ -58,46 +71,22 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("recorder", **kwargs)
-        self.declare_parameter("topics", DEFAULT_TOPICS, _ro("topics to record"))
-        self.declare_parameter("output_dir", "bags", _ro("directory of the bags"))
-        self.declare_parameter("bag_name", "", _ro("bag directory name; empty: cell_<time>"))
-        self.declare_parameter("flush_period_s", 0.5, _ro("longest time data stays unflushed, s", True))
-        self.declare_parameter("chunk_size_kib", 256, _ro("MCAP chunk size limit, KiB"))
-        self.declare_parameter("compression", "none", _ro("none | zstd | lz4"))
-        self.declare_parameter("qos_depth", 0, _ro("keep-last depth of the subscriptions; 0: keep all"))
-        self.declare_parameter("discovery_period_s", 0.5, _ro("graph polling period, s", True))
-        g = lambda n: self.get_parameter(n).value  # noqa: E731
-
-        topics = [str(t) for t in (g("topics") or [])]
-        if not topics:
-            raise ConfigError("parameter topics: empty; give at least one topic to record")
+        p = declare_parameters(self, RecorderParams)
         self.wanted: List[str] = []
-        for t in topics:
+        for t in p.topics:
             try:
                 self.wanted.append(self.resolve_topic_name(t))
             except Exception as exc:
-                raise ConfigError(f"parameter topics: {t!r} is not a valid topic name: {exc}") from None
-        name = str(g("bag_name")) or datetime.now().strftime("cell_%Y%m%d_%H%M%S")
-        if "/" in name or name in (".", ".."):
-            raise ConfigError(f"parameter bag_name: must be a plain directory name, got {name!r}")
-        out_dir = Path(str(g("output_dir")) or "bags").expanduser()
+                raise ParameterError("topics", p.topics, f"{t!r} is not a valid topic name: {exc}") from None
+        name = p.bag_name or datetime.now().strftime("cell_%Y%m%d_%H%M%S")
+        out_dir = Path(p.output_dir).expanduser()
         self.bag_dir = (out_dir if out_dir.is_absolute() else Path.cwd() / out_dir) / name
-        depth = int(g("qos_depth"))
-        if depth < 0:
-            raise ConfigError(f"parameter qos_depth: must be >= 0 (0: keep all), got {depth}")
-        self.qos_depth = depth
-        discovery = _float("discovery_period_s", g("discovery_period_s"))
-        if not discovery > 0:
-            raise ConfigError(f"parameter discovery_period_s: must be > 0, got {discovery}")
-        chunk_kib = int(g("chunk_size_kib"))
-        if chunk_kib < 1:
-            raise ConfigError(f"parameter chunk_size_kib: must be >= 1, got {chunk_kib}")
-        try:
+        self.qos_depth = depth = p.qos_depth
+        discovery = p.discovery_period_s
+        chunk_kib = p.chunk_size_kib
+        with parameter_errors("output_dir", p.output_dir, (CellRecorderError, OSError)):
             self.writer = BagWriter(self.bag_dir, chunk_size=chunk_kib * 1024,
-                                    flush_period_s=_float("flush_period_s", g("flush_period_s")),
-                                    compression=str(g("compression"))).open()
-        except CellRecorderError as exc:
-            raise ConfigError(f"recorder: {exc}") from None
+                                    flush_period_s=p.flush_period_s, compression=p.compression).open()
         self.subs: Dict[str, object] = {}
         self.counts: Dict[str, int] = {}
         self._warned: Dict[str, str] = {}
@@ -170,10 +159,11 @@ class RecorderNode(Node):
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    # SIGINT and SIGTERM both stop the spin without raising inside a callback (a write or a
-    # flush half done), and a second signal cannot interrupt the bag's close
-    # (cell_common.stop_signals)
-    return run_node(RecorderNode, args=args, single_threaded=True, errors={ConfigError: (2, "recorder")})
+    """``python -m cell_recorder.recorder_node``; the console script is
+    :func:`cell_recorder.entry_points.recorder` (stop handlers before this module's imports)."""
+    from cell_recorder.entry_points import recorder
+
+    return recorder(args)
 
 
 if __name__ == "__main__":

@@ -9,25 +9,23 @@ and iiwa_bridge nodes connect to them exactly as to real hardware. It reads the 
 `cell_twin/support` (std_msgs/String, JSON: stage, lost, reason, sealed hands).
 
 Start-up: a product that does not exist or is broken, a bad cell geometry, fixture configuration
-or `layout_file`, or a bad rate ends the node with exit code 2 and one line
+or `layout_file`, or a bad parameter ends the node with exit code 2 and one line
 `cell_twin: invalid configuration: parameter NAME = VALUE: REASON`; SIGINT / SIGTERM exit 0
-without a traceback (the heavy imports, MuJoCo and the device simulators, happen in the node's
-construction, under the stop handlers of :func:`cell_common.startup.guarded_main`, from
-the line `cell_twin: starting` on; rclpy and the messages are still imported at module level,
-before that line, because the node class derives from rclpy's Node).
+without a traceback at any moment from the line `cell_twin: starting` on (the console script is
+:func:`cell_twin.entry_points.cell_twin`; :func:`cell_common.node_main.run_node` installs the
+stop handlers before this module and MuJoCo are imported).
 A `cell/reposition` request is checked first (:func:`validate_reposition`); a bad one is answered
 `success=false` with `invalid request: FIELD = VALUE: REASON` and changes nothing.
 """
 from __future__ import annotations
 
 import json
-import logging
 import math
 import os
-import sys
+from dataclasses import dataclass
+from typing import List
 
-from cell_common.node_main import run_node
-from cell_common.startup import guarded_main, one_line
+from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -48,12 +46,27 @@ MAX_NOISE_M = 0.05
 MAX_NOISE_RAD = 0.5
 
 
-class TwinConfigError(CellTwinError, ValueError):
+class TwinConfigError(CellTwinError, ParameterError):
     """A start-up parameter (or the file it names) is invalid: ``parameter NAME = VALUE: REASON``."""
 
-    def __init__(self, name: str, value, reason: str):
-        self.name, self.value, self.reason = name, value, reason
-        super().__init__(f"parameter {name} = {value!r}: {one_line(reason)}")
+
+@dataclass(frozen=True)
+class CellTwinParams:
+    """The twin node's parameters (fixed at start-up)."""
+
+    product: str = param("screwdriver", "the product: a built-in name or a product folder", non_empty=True)
+    stage: int = param(0, "the stage the object starts in", ge=0)
+    layout_file: str = param("", "layout JSON placed at start; empty: wait for fixture/layout")
+    cell_geometry_file: str = param("", "cell geometry YAML; empty: iiwa_bridge's config/cell_geometry.yaml")
+    dynpick_link: str = param("/tmp/cell_twin/dynpick", "path of the DynPick emulator's pty link", non_empty=True)
+    hande_link: str = param("/tmp/cell_twin/hande", "path of the Hand-E emulator's pty link", non_empty=True)
+    screwdriver_port: int = param(41414, "XML-RPC port of the screwdriver (127.0.0.1)", ge=1, le=65535)
+    can_interface: str = param("udp_multicast", "python-can interface of the CANopen devices",
+                               choices=("virtual", "udp_multicast", "socketcan"))
+    can_channel: str = param("", "CAN channel; empty: the interface's default")
+    fixture_config_file: str = param("", "fixture YAML; empty: balloon_hand_io's config/fixture.yaml")
+    joint_names: List[str] = param(JOINT_NAMES, "the arm's joint names in joint_states, A1..A7", length=7)
+    support_rate_hz: float = param(10.0, "cell_twin/support publishing rate", unit="Hz", ge=0.1, le=1000.0)
 
 
 class RepositionRequestError(CellTwinError, ValueError):
@@ -87,23 +100,8 @@ def layout_to_dict(msg: FixtureLayout) -> dict:
 class CellTwinNode(Node):
     def __init__(self):
         super().__init__("cell_twin")
-        self.declare_parameter("product", "screwdriver")
-        self.declare_parameter("stage", 0)
-        self.declare_parameter("layout_file", "")
-        self.declare_parameter("cell_geometry_file", "")
-        self.declare_parameter("dynpick_link", "/tmp/cell_twin/dynpick")
-        self.declare_parameter("hande_link", "/tmp/cell_twin/hande")
-        self.declare_parameter("screwdriver_port", 41414)
-        self.declare_parameter("can_interface", "udp_multicast")
-        self.declare_parameter("can_channel", "")
-        self.declare_parameter("fixture_config_file", "")
-        self.declare_parameter("joint_names", JOINT_NAMES)
-        self.declare_parameter("support_rate_hz", 10.0)
-        p = self.get_parameters_by_prefix("")
-        rate = p["support_rate_hz"].value
-        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) \
-                or not 0.1 <= rate <= 1000.0:
-            raise TwinConfigError("support_rate_hz", rate, "must be a finite number in [0.1, 1000] Hz")
+        p = declare_parameters(self, CellTwinParams)
+        rate = p.support_rate_hz
 
         from balloon_hand_io.config import load_config
         from balloon_hand_io.errors import BalloonHandIoError
@@ -121,29 +119,30 @@ class CellTwinNode(Node):
                 return load()
             except (FixturePlannerError, BalloonHandIoError, IiwaBridgeError, CellTwinError, OSError,
                     ValueError) as exc:
-                raise TwinConfigError(name, p[name].value, str(exc)) from None
+                raise TwinConfigError(name, getattr(p, name), str(exc)) from None
 
-        product = loaded("product", lambda: load_product(p["product"].value))
-        stage = p["stage"].value
-        if isinstance(stage, bool) or not isinstance(stage, int) or not 0 <= stage < len(product.stages):
+        product = loaded("product", lambda: load_product(p.product))
+        stage = p.stage
+        if not stage < len(product.stages):
             raise TwinConfigError("stage", stage, f"must be a stage index of {product.name!r} "
                                                   f"in [0, {len(product.stages) - 1}]")
-        geometry = loaded("cell_geometry_file", lambda: load_cell_geometry(p["cell_geometry_file"].value or None))
-        fixture_config = loaded("fixture_config_file", lambda: load_config(p["fixture_config_file"].value or None))
+        geometry = loaded("cell_geometry_file", lambda: load_cell_geometry(p.cell_geometry_file or None))
+        fixture_config = loaded("fixture_config_file", lambda: load_config(p.fixture_config_file or None))
         layout = None
-        if p["layout_file"].value:
+        if p.layout_file:
             def read_layout():
-                with open(p["layout_file"].value) as f:
+                with open(p.layout_file) as f:
                     return json.load(f)
             layout = loaded("layout_file", read_layout)
         for link in ("dynpick_link", "hande_link"):
-            os.makedirs(os.path.dirname(p[link].value) or ".", exist_ok=True)
-        config = SimulatedCellConfig(dynpick_link=p["dynpick_link"].value,
-                                     hande_link=p["hande_link"].value,
-                                     screwdriver_port=p["screwdriver_port"].value,
-                                     can_interface=p["can_interface"].value,
-                                     can_channel=p["can_channel"].value)
-        self.joint_names = list(p["joint_names"].value)
+            with parameter_errors(link, getattr(p, link), (OSError,)):
+                os.makedirs(os.path.dirname(getattr(p, link)) or ".", exist_ok=True)
+        config = SimulatedCellConfig(dynpick_link=p.dynpick_link,
+                                     hande_link=p.hande_link,
+                                     screwdriver_port=p.screwdriver_port,
+                                     can_interface=p.can_interface,
+                                     can_channel=p.can_channel)
+        self.joint_names = list(p.joint_names)
         self.n_stages = len(product.stages)
         self.cell = SimulatedCell(
             product, geometry, config,
@@ -164,16 +163,11 @@ class CellTwinNode(Node):
                 self.get_logger().info(self.cell.set_layout(layout))
             except (CellTwinError, ValueError, KeyError, TypeError) as exc:
                 self.cell.stop()
-                raise TwinConfigError("layout_file", p["layout_file"].value, str(exc)) from None
+                raise TwinConfigError("layout_file", p.layout_file, str(exc)) from None
         self.get_logger().info(
             f"cell_twin: product={product.name}, DynPick at {config.dynpick_link}, Hand-E at "
             f"{config.hande_link}, screwdriver at {self.cell.screwdriver.url}, CAN "
             f"{config.can_interface} {config.can_channel or '(default group)'}")
-        if not self.context.ok():
-            # a stop signal arrived while this was being built (rclpy shut the context down):
-            # stop here, before an executor is created on the dead context (its constructor
-            # fails there and its __del__ prints a traceback)
-            raise KeyboardInterrupt("stop requested during start-up")
 
     def on_joint_states(self, msg: JointState) -> None:
         index = {n: i for i, n in enumerate(msg.name)}
@@ -221,17 +215,12 @@ class CellTwinNode(Node):
         return super().destroy_node()
 
 
-def _run(args=None) -> int:
-    print("cell_twin: starting", file=sys.stderr, flush=True)
-    logging.basicConfig(level=logging.INFO)
-    logging.getLogger("canopen").setLevel(logging.WARNING)
-    logging.getLogger("pymodbus").setLevel(logging.WARNING)
-    return run_node(CellTwinNode, args=args, errors={TwinConfigError: (2, "cell_twin: invalid configuration")})
-
-
 def main(args=None) -> int:
-    """Exit codes: 0 requested stop (SIGINT/SIGTERM), 2 bad configuration (one line), 1 failure."""
-    return guarded_main(_run, args, name="cell_twin")
+    """``python -m cell_twin.cell_twin_node``; the console script is
+    :func:`cell_twin.entry_points.cell_twin` (stop handlers before this module's imports)."""
+    from .entry_points import cell_twin
+
+    return cell_twin(args)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """The ROS 2 node class ``planner`` (:class:`PlannerNode`); the entry point is :mod:`.planner_node`.
 
-This module imports rclpy and the messages at module level, so only :func:`planner_node.main`
-imports it, after its stop handlers are in place (see :mod:`cell_common.startup`). Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
+This module imports rclpy and the messages at module level, so the console script
+(:func:`fixture_planner_node.entry_points.planner`) imports it only after the stop handlers are in
+place (see :mod:`cell_common.node_main`). Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
 
 * action ``planner/plan`` (fixture_msgs/action/PlanLayout): goal product / seed / seeds /
   iterations / init / weights (0 or empty = the node's parameter); feedback phase ("ddpm", "init",
@@ -24,8 +25,8 @@ configuration file loads, the product loads (built-in name or folder: YAML, mesh
 ``layout_file`` parses, names only the product's models and lies on the product. Goals and
 GetLayout requests are checked field by field first (:mod:`.validation`); an invalid goal is
 accepted and aborted at once with ``invalid goal: FIELD = VALUE: REASON`` in ``result.message``.
-A stop request (SIGINT/SIGTERM, :func:`cell_common.startup.stop_requested`) ends a running plan at its next
-step, so the process never waits for a plan to finish.
+A stop request (SIGINT/SIGTERM, :func:`cell_common.stop_signals.stop_requested`) ends a running plan at its
+next step, so the process never waits for a plan to finish.
 """
 from __future__ import annotations
 
@@ -33,10 +34,12 @@ import json
 import math
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Optional
 
-from cell_common.node_main import run_node
+from cell_common.params import declare_parameters, one_line, param
+from cell_common.stop_signals import stop_requested
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -49,12 +52,40 @@ from fixture_msgs.srv import GetLayout
 
 from .conversions import layout_to_msg
 from .errors import ConfigError, FixturePlannerError
-from cell_common.startup import one_line, stop_requested
-from .validation import (GoalError, check_layout_fits, check_parameters, validate_get_layout,
-                         validate_plan_goal)
+from .validation import (INITS, MAX_ITERATIONS, MAX_SEED, MAX_SEEDS, MAX_TEXT, GoalError, check_layout_fits,
+                         check_parameters, validate_get_layout, validate_plan_goal)
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CHECKED = ("product", "seed", "seeds", "iterations", "init", "weights", "output_dir", "frame_id", "feedback_period_s")
+
+
+def _name_or_path(value: str):
+    if not value or len(value) > MAX_TEXT or any(ord(c) < 32 for c in value):
+        return "must be a non-empty name or path without control characters"
+    return None
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """The planner node's parameters; ``weights`` is checked against the configuration's
+    objective presets once the configuration is loaded."""
+
+    product: str = param("screwdriver", "the product: a built-in name or a product folder",
+                         check=_name_or_path, read_only=False)
+    seed: int = param(0, "random seed of a plan", ge=0, le=MAX_SEED, read_only=False)
+    seeds: int = param(500, "BO seeds", ge=1, le=MAX_SEEDS, read_only=False)
+    iterations: int = param(1000, "BO iterations", ge=0, le=MAX_ITERATIONS, read_only=False)
+    init: str = param("ddpm", "initial candidates", choices=INITS, read_only=False)
+    weights: str = param("J4", "objective preset of the configuration (J1..J10)", read_only=False)
+    output_dir: str = param("out", "where <product>_layout.json is written", check=_name_or_path,
+                            read_only=False)
+    plan_on_start: bool = param(False, "plan once at start with these parameters", read_only=False)
+    layout_file: str = param("", "layout JSON published at start; empty: none", read_only=False)
+    config_file: str = param("", "planner configuration YAML; empty: the package's config/planner.yaml",
+                             read_only=False)
+    frame_id: str = param("object", "header.frame_id of the published layout", check=_name_or_path,
+                          read_only=False)
+    feedback_period_s: float = param(0.1, "PlanLayout feedback period", unit="s", ge=0.0, le=60.0,
+                                     read_only=False)
 
 
 class PlannerNode(Node):
@@ -62,19 +93,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("planner", **kwargs)
-        self.declare_parameter("product", "screwdriver")
-        self.declare_parameter("seed", 0)
-        self.declare_parameter("seeds", 500)
-        self.declare_parameter("iterations", 1000)
-        self.declare_parameter("init", "ddpm")
-        self.declare_parameter("weights", "J4")
-        self.declare_parameter("output_dir", "out")
-        self.declare_parameter("plan_on_start", False)
-        self.declare_parameter("layout_file", "")
-        self.declare_parameter("config_file", "")
-        self.declare_parameter("frame_id", "object")
-        self.declare_parameter("feedback_period_s", 0.1)
-        check_parameters({p: self.get_parameter(p).value for p in CHECKED if p != "weights"})
+        declare_parameters(self, PlannerParams)
         self._evaluators = self._make_evaluators()
         self._presets = tuple(self._evaluators.config.objective.presets)
         check_parameters({"weights": self.get_parameter("weights").value}, self._presets)
@@ -99,11 +118,6 @@ class PlannerNode(Node):
         if p["plan_on_start"]:
             self._start_timer = self.create_timer(0.1, self._plan_on_start, callback_group=group)
         self.get_logger().info("planner ready: action planner/plan, service planner/get_layout, topic fixture/layout")
-        if not self.context.ok():
-            # a stop signal arrived while this was being built (rclpy shut the context down):
-            # stop here, before an executor is created on the dead context (its constructor
-            # fails there and its __del__ prints a traceback)
-            raise KeyboardInterrupt("stop requested during start-up")
 
     # ------------------------------------------------------------------ parameters
     def _make_evaluators(self):
@@ -128,7 +142,7 @@ class PlannerNode(Node):
 
     def _validate(self, params) -> SetParametersResult:
         try:
-            values = {p.name: p.value for p in params if p.name in CHECKED}
+            values = {p.name: p.value for p in params if p.name == "weights"}
             check_parameters(values, self._presets)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))

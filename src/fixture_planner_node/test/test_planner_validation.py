@@ -7,7 +7,7 @@ import pytest
 from fixture_planner_node.errors import ConfigError, LayoutError, ProductError
 from fixture_planner_node.layout_io import layout_from_dict, read_layout
 from fixture_planner_node.resolve import load_evaluator
-from cell_common.startup import one_line
+from cell_common.params import one_line
 from fixture_planner_node.validation import (MAX_ITERATIONS, MAX_SEEDS, GoalError, RequestError, check_layout_fits,
                                              check_parameters, validate_get_layout, validate_plan_goal)
 

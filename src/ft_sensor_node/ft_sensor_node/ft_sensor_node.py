@@ -20,23 +20,20 @@ the sensor, so ``ros2 run ft_sensor_node ft_sensor`` works on the simulated cell
 from __future__ import annotations
 
 import json
-import math
 import threading
 import time
+from dataclasses import dataclass
 from typing import List, Optional
 
-from cell_common.node_main import run_node
+from cell_common.params import ParameterError, declare_parameters, param
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from ft_sensor_node.dynpick_driver import Sample
-from ft_sensor_node.errors import ConfigError
 from ft_sensor_node.plausibility import DEFAULT_MAX_FORCE_RATE_N_S, DEFAULT_MAX_TORQUE_RATE_NM_S
 from ft_sensor_node.sensor_loop import (DEFAULT_CONTINUOUS_RATE_HZ, DEFAULT_MAX_SAMPLE_AGE_S,
                                         MAX_RATE_HZ, SensorLoop)
@@ -45,31 +42,46 @@ from ft_sensor_node.tare import SoftwareTare
 
 STOP_JOIN_S = 5.0   # longest wait for the reader thread at shutdown (a connect takes < 1 s)
 
-_RUNTIME_PARAMS = ("tare_samples", "tare_hardware", "tare_max_std_force_n",
-                   "tare_max_std_torque_nm")
 
+@dataclass(frozen=True)
+class FtSensorParams:
+    """The node's parameters; only the tare_* ones may change while it runs."""
 
-def _descriptor(text: str, array: bool = False, read_only: bool = True,
-                number: bool = False) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=text, read_only=read_only)
-    if array:
-        d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
-    if number:
-        d.dynamic_typing = True   # "rate_hz:=200" (an integer) is as good as 200.0
-    return d
-
-
-def _float(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
-    return float(value)
-
-
-def _positive(name: str, value) -> float:
-    f = _float(name, value)
-    if not (math.isfinite(f) and f > 0):
-        raise ConfigError(f"parameter {name}: must be finite and > 0, got {value!r}")
-    return f
+    port: str = param("", "serial device path; empty + simulate: in-process emulator")
+    simulate: bool = param(True, "start an emulator when port is empty")
+    rate_hz: float = param(50.0, "polling rate", unit="Hz", gt=0.0, le=MAX_RATE_HZ)
+    frame_id: str = param("ft_sensor", "header.frame_id of the wrench", non_empty=True)
+    sensitivities: List[float] = param([], "6 values LSB/N x3, LSB/N·m x3; empty: read with 'p'",
+                                       gt=0.0, check=lambda v: None if len(v) in (0, 6) else
+                                       "must be empty or 6 values", rule="empty or 6 values")
+    continuous: bool = param(False, "use the sensor's continuous output (S/E)")
+    read_timeout_s: float = param(0.05, "longest wait for one frame", unit="s", gt=0.0)
+    reconnect_period_s: float = param(1.0, "wait between reconnect attempts", unit="s", gt=0.0)
+    max_sample_age_s: float = param(DEFAULT_MAX_SAMPLE_AGE_S, "a sample older than this (honest "
+                                    "stamp vs now) is dropped, never published", unit="s", gt=0.0)
+    max_force_rate_n_s: float = param(DEFAULT_MAX_FORCE_RATE_N_S, "plausibility: largest force "
+                                      "change between samples (beyond: held, dropped unless the "
+                                      "next sample confirms it)", unit="N/s", gt=0.0)
+    max_torque_rate_nm_s: float = param(DEFAULT_MAX_TORQUE_RATE_NM_S, "plausibility: largest "
+                                        "torque change between samples", unit="N·m/s", gt=0.0)
+    continuous_rate_hz: float = param(DEFAULT_CONTINUOUS_RATE_HZ, "the sensor's output rate in "
+                                      "continuous mode (stamps of a burst's older frames)",
+                                      unit="Hz", gt=0.0)
+    qos_depth: int = param(1000, "keep-last depth of the reliable wrench publisher", ge=1)
+    qos_transient_local: bool = param(True, "offer the wrench transient-local, so a recorder that "
+                                      "subscribes late still gets the last qos_depth samples")
+    diagnostics_period_s: float = param(1.0, "diagnostics publishing period", unit="s", gt=0.0)
+    tare_samples: int = param(50, "samples averaged by the tare service", ge=1, read_only=False)
+    tare_hardware: bool = param(False, "send the hardware offset reset 'O' before the software "
+                                "tare", read_only=False)
+    tare_max_std_force_n: float = param(0.5, "tare refused above this force std", unit="N", gt=0.0,
+                                        read_only=False)
+    tare_max_std_torque_nm: float = param(0.05, "tare refused above this torque std", unit="N·m",
+                                          gt=0.0, read_only=False)
+    sim_wrench: List[float] = param([0.0, 0.0, -20.0, 0.0, 0.0, 0.0], "simulated constant load "
+                                    "Fx Fy Fz [N] Mx My Mz [N·m]", length=6)
+    sim_noise_force_n: float = param(0.02, "simulated force noise std", unit="N", ge=0.0)
+    sim_noise_torque_nm: float = param(0.001, "simulated torque noise std", unit="N·m", ge=0.0)
 
 
 class FtSensorNode(Node):
@@ -77,80 +89,26 @@ class FtSensorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("ft_sensor", **kwargs)
-        p = self.declare_parameter
-        p("port", "", _descriptor("serial device path; empty + simulate: in-process emulator"))
-        p("simulate", True, _descriptor("start an emulator when port is empty"))
-        p("rate_hz", 50.0, _descriptor(f"polling rate, (0, {MAX_RATE_HZ:g}] Hz", number=True))
-        p("frame_id", "ft_sensor", _descriptor("header.frame_id of the wrench"))
-        p("sensitivities", [], _descriptor("6 values LSB/N x3, LSB/N·m x3; empty: read with 'p'",
-                                           array=True))
-        p("continuous", False, _descriptor("use the sensor's continuous output (S/E)"))
-        p("read_timeout_s", 0.05, _descriptor("longest wait for one frame, s", number=True))
-        p("reconnect_period_s", 1.0, _descriptor("wait between reconnect attempts, s", number=True))
-        p("max_sample_age_s", DEFAULT_MAX_SAMPLE_AGE_S, _descriptor(
-            "a sample older than this (honest stamp vs now) is dropped, never published, s",
-            number=True))
-        p("max_force_rate_n_s", DEFAULT_MAX_FORCE_RATE_N_S, _descriptor(
-            "plausibility: largest force change between samples, N/s (beyond: held, dropped "
-            "unless the next sample confirms it)", number=True))
-        p("max_torque_rate_nm_s", DEFAULT_MAX_TORQUE_RATE_NM_S, _descriptor(
-            "plausibility: largest torque change between samples, N·m/s", number=True))
-        p("continuous_rate_hz", DEFAULT_CONTINUOUS_RATE_HZ, _descriptor(
-            "the sensor's output rate in continuous mode, Hz (stamps of a burst's older frames)",
-            number=True))
-        p("qos_depth", 1000, _descriptor("keep-last depth of the reliable wrench publisher"))
-        p("qos_transient_local", True, _descriptor(
-            "offer the wrench transient-local, so a recorder that subscribes late still gets "
-            "the last qos_depth samples"))
-        p("diagnostics_period_s", 1.0, _descriptor("diagnostics publishing period, s", number=True))
-        p("tare_samples", 50, _descriptor("samples averaged by the tare service", read_only=False))
-        p("tare_hardware", False, _descriptor("send the hardware offset reset 'O' before the "
-                                              "software tare", read_only=False))
-        p("tare_max_std_force_n", 0.5, _descriptor("tare refused above this force std, N",
-                                                   read_only=False, number=True))
-        p("tare_max_std_torque_nm", 0.05, _descriptor("tare refused above this torque std, N·m",
-                                                      read_only=False, number=True))
-        p("sim_wrench", [0.0, 0.0, -20.0, 0.0, 0.0, 0.0],
-          _descriptor("simulated constant load Fx Fy Fz [N] Mx My Mz [N·m]", array=True))
-        p("sim_noise_force_n", 0.02, _descriptor("simulated force noise std, N", number=True))
-        p("sim_noise_torque_nm", 0.001, _descriptor("simulated torque noise std, N·m", number=True))
-
-        def g(name):
-            try:
-                return self.get_parameter(name).value
-            except ParameterUninitializedException:   # e.g. "sensitivities: []" in a YAML file
-                return None
-
-        for name in _RUNTIME_PARAMS:
-            self._check_runtime(name, g(name))
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-
-        self.frame_id: str = g("frame_id")
-        rate_hz = _float("rate_hz", g("rate_hz"))
-        if not 0.0 < rate_hz <= MAX_RATE_HZ:
-            raise ConfigError(f"parameter rate_hz: must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate_hz}")
-        sens = list(g("sensitivities") or [])
-        port = str(g("port"))
+        p = declare_parameters(self, FtSensorParams)
+        self.frame_id: str = p.frame_id
+        rate_hz = p.rate_hz
+        sens = list(p.sensitivities)
+        port = p.port
         self.emulator: Optional[DynPickEmulator] = None
         if not port:
-            if not g("simulate"):
-                raise ConfigError("parameter port: empty, and simulate is false: "
-                                  "give the DynPick's device path (e.g. /dev/ttyUSB0)")
-            sim = list(g("sim_wrench"))
-            if len(sim) != 6:
-                raise ConfigError(f"parameter sim_wrench: expected 6 values, got {sim!r}")
-            self.emulator = DynPickEmulator(
-                noise_force_n=_float("sim_noise_force_n", g("sim_noise_force_n")),
-                noise_torque_nm=_float("sim_noise_torque_nm", g("sim_noise_torque_nm"))).start()
+            if not p.simulate:
+                raise ParameterError("port", port, "empty, and simulate is false: give the "
+                                     "DynPick's device path (e.g. /dev/ttyUSB0)")
+            sim = p.sim_wrench
+            self.emulator = DynPickEmulator(noise_force_n=p.sim_noise_force_n,
+                                            noise_torque_nm=p.sim_noise_torque_nm).start()
             self.emulator.set_wrench(sim[:3], sim[3:])
             port = self.emulator.port_path
 
-        depth = int(g("qos_depth"))
-        if depth < 1:
-            raise ConfigError(f"parameter qos_depth: must be >= 1, got {depth}")
+        depth = p.qos_depth
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                          reliability=ReliabilityPolicy.RELIABLE,
-                         durability=(DurabilityPolicy.TRANSIENT_LOCAL if g("qos_transient_local")
+                         durability=(DurabilityPolicy.TRANSIENT_LOCAL if p.qos_transient_local
                                      else DurabilityPolicy.VOLATILE))
         self.pub = self.create_publisher(WrenchStamped, "ft_sensor/wrench", qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -161,24 +119,19 @@ class FtSensorNode(Node):
         self._dropped_at_shutdown = 0
         self._count_lock = threading.Lock()
 
-        max_age = _positive("max_sample_age_s", g("max_sample_age_s"))
-        force_rate = _positive("max_force_rate_n_s", g("max_force_rate_n_s"))
-        torque_rate = _positive("max_torque_rate_nm_s", g("max_torque_rate_nm_s"))
-        cont_rate = _positive("continuous_rate_hz", g("continuous_rate_hz"))
+        max_age, force_rate = p.max_sample_age_s, p.max_force_rate_n_s
+        torque_rate, cont_rate = p.max_torque_rate_nm_s, p.continuous_rate_hz
         self.loop = SensorLoop(
             port, rate_hz, self._on_sample, sensitivities=sens or None,
-            reconnect_period_s=_float("reconnect_period_s", g("reconnect_period_s")),
-            continuous=bool(g("continuous")),
-            frame_timeout_s=_float("read_timeout_s", g("read_timeout_s")),
+            reconnect_period_s=p.reconnect_period_s, continuous=p.continuous,
+            frame_timeout_s=p.read_timeout_s,
             max_sample_age_s=max_age, max_force_rate_n_s=force_rate,
             max_torque_rate_nm_s=torque_rate, continuous_rate_hz=cont_rate,
             clock=self._now_ns, log=self._log)
 
         self.tare_srv = self.create_service(Trigger, "ft_sensor/tare", self._on_tare,
                                             callback_group=ReentrantCallbackGroup())
-        self._diag_period = _float("diagnostics_period_s", g("diagnostics_period_s"))
-        if not self._diag_period > 0:
-            raise ConfigError(f"parameter diagnostics_period_s: must be > 0, got {self._diag_period}")
+        self._diag_period = p.diagnostics_period_s
         self._diag_last = (time.monotonic(), 0)
         self._diag_drops = (0, 0, 0)   # stale, implausible, backlog frames at the last report
         self._rate_measured = 0.0
@@ -187,33 +140,13 @@ class FtSensorNode(Node):
         self.get_logger().info(
             f"ft_sensor: port={port}{' (simulated)' if self.emulator else ''} rate_hz={rate_hz:g} "
             f"frame_id={self.frame_id} sensitivities={sens or 'from device'} "
-            f"continuous={bool(g('continuous'))} qos=reliable/keep_last({depth})/"
-            f"{'transient_local' if g('qos_transient_local') else 'volatile'} "
-            f"tare_samples={g('tare_samples')} tare_hardware={g('tare_hardware')} "
-            f"reconnect_period_s={g('reconnect_period_s')} max_sample_age_s={max_age:g} "
+            f"continuous={p.continuous} qos=reliable/keep_last({depth})/"
+            f"{'transient_local' if p.qos_transient_local else 'volatile'} "
+            f"tare_samples={p.tare_samples} tare_hardware={p.tare_hardware} "
+            f"reconnect_period_s={p.reconnect_period_s:g} max_sample_age_s={max_age:g} "
             f"max_force_rate_n_s={force_rate:g} max_torque_rate_nm_s={torque_rate:g} "
             f"continuous_rate_hz={cont_rate:g}")
         self.loop.start()
-
-    # ---------------------------------------------------------------- parameters
-    @staticmethod
-    def _check_runtime(name: str, value) -> None:
-        if name == "tare_samples" and (not isinstance(value, int) or value < 1):
-            raise ConfigError(f"parameter tare_samples: must be an integer >= 1, got {value!r}")
-        if name in ("tare_max_std_force_n", "tare_max_std_torque_nm") and not (
-                isinstance(value, (int, float)) and value > 0):
-            raise ConfigError(f"parameter {name}: must be > 0, got {value!r}")
-        if name == "tare_hardware" and not isinstance(value, bool):
-            raise ConfigError(f"parameter tare_hardware: must be a bool, got {value!r}")
-
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        for prm in params:
-            if prm.name in _RUNTIME_PARAMS:
-                try:
-                    self._check_runtime(prm.name, prm.value)
-                except ConfigError as exc:
-                    return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- reader thread side
     def _now_ns(self) -> int:
@@ -389,9 +322,11 @@ class FtSensorNode(Node):
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    # SIGINT and SIGTERM stop the node the same way; a second one during the shutdown is
-    # ignored (cell_common.stop_signals): exit code 0, no traceback
-    return run_node(FtSensorNode, args=args, num_threads=2, errors={ConfigError: (2, "ft_sensor")})
+    """``python -m ft_sensor_node.ft_sensor_node``; the console script is
+    :func:`ft_sensor_node.entry_points.ft_sensor` (stop handlers before this module's imports)."""
+    from ft_sensor_node.entry_points import ft_sensor
+
+    return ft_sensor(args)
 
 
 if __name__ == "__main__":

@@ -30,13 +30,15 @@ from __future__ import annotations
 import threading
 import time
 import traceback
+from dataclasses import dataclass
+from typing import List
 
 import numpy as np
-from cell_common.node_main import run_node
+from cell_common.params import check_value, declare_parameters, declare_value, param, parameter_errors
 from fixture_msgs.action import RunOperation
 from fixture_msgs.msg import FixtureFault, FixtureState
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -70,67 +72,80 @@ ACTIVE_PERIOD_S = 0.1
 # Well above the stalls a loaded host produces (StallGuard handles those, 0.1 s and up).
 CONTROL_LOOP_TIMEOUT_S = 3.0
 
-READ_ONLY = ParameterDescriptor(read_only=True)
+
+
+@dataclass(frozen=True)
+class IiwaBridgeParams:
+    """The node's own parameters (fixed at start-up except feedback_period_s). The keys of the
+    bridge configuration (``limits.max_force_n``, ...) are declared from ``config_file`` on top
+    of these and checked by :class:`~iiwa_bridge.config.BridgeConfig`."""
+
+    backend: str = param("sim", "arm backend", choices=("sim", "joint_trajectory"))
+    tool: str = param("screwdriver", "tool on the flange; both: a tool changer",
+                      choices=("screwdriver", "gripper", "both"))
+    config_file: str = param("", "bridge configuration YAML; empty: the package's config/iiwa_bridge.yaml")
+    cell_geometry_file: str = param("", "cell geometry YAML; empty: the package's config/cell_geometry.yaml")
+    urdf_file: str = param("", "arm URDF; empty: the package's urdf/iiwa14.urdf")
+    wrench_topic: str = param("ft_sensor/wrench", "F/T samples (geometry_msgs/WrenchStamped)", non_empty=True)
+    fault_topic: str = param("fixture/fault", "fixture faults (fixture_msgs/FixtureFault)", non_empty=True)
+    fixture_state_topic: str = param("fixture/state", "fixture supervisor's state (liveness)", non_empty=True)
+    lease_topic: str = param("iiwa/operation_lease", "clients' operation leases (std_msgs/String)",
+                             non_empty=True)
+    operation_active_topic: str = param("iiwa/operation_active", "published operation status "
+                                        "(std_msgs/Bool)", non_empty=True)
+    joint_states_topic: str = param("joint_states", "joint states (published by the sim backend, "
+                                    "read from the driver otherwise)", non_empty=True)
+    tcp_pose_topic: str = param("iiwa/tcp_pose", "published TCP pose", non_empty=True)
+    command_topic: str = param("joint_trajectory_controller/joint_trajectory", "trajectory "
+                               "commands (joint_trajectory backend)", non_empty=True)
+    external_wrench_topic: str = param("", "the driver's external-wrench estimate; empty: none "
+                                       "(lbr: force_torque_broadcaster/wrench)")
+    action_name: str = param("iiwa/run_operation", "RunOperation action", non_empty=True)
+    arm_service: str = param("iiwa/arm", "arm/disarm service (std_srvs/SetBool)", non_empty=True)
+    base_frame_id: str = param("iiwa_base", "frame of the published TCP pose", non_empty=True)
+    joint_names: List[str] = param(list(JOINT_NAMES), "the driver's joint names, in A1..A7 order", length=7)
+    initial_joint_positions_rad: List[float] = param([0.0] * 7, "sim backend's start; all zero: "
+                                                     "the configuration's home", unit="rad", length=7)
+    screwdriver_url: str = param(DEFAULT_URL, "OnRobot screwdriver XML-RPC URL", non_empty=True)
+    screwdriver_t_index: int = param(0, "OnRobot tool index", ge=0)
+    gripper_port: str = param("/dev/ttyUSB0", "Robotiq Hand-E serial port", non_empty=True)
+    gripper_device_id: int = param(9, "Robotiq Hand-E Modbus id", ge=1, le=247)
+    simulate_tools: bool = param(True, "run simulated tools in this process")
+    simulated_object_width_m: float = param(0.02, "width of the part the simulated Hand-E closes "
+                                            "on", unit="m", ge=0.0, le=0.05)
+    require_ft: bool = param(True, "refuse operations without fresh F/T samples")
+    require_fixture_state: bool = param(True, "refuse operations without a live fixture supervisor")
+    client_lease_timeout_s: float = param(0.5, "a client lease older than this ends its "
+                                          "operation; 0: leases ignored", unit="s", ge=0.0)
+    joint_state_timeout_s: float = param(0.2, "joint states older than this stop the arm", unit="s", gt=0.0)
+    feedback_period_s: float = param(0.1, "RunOperation feedback period", unit="s", gt=0.0,
+                                     read_only=False)
 
 
 class IiwaBridgeNode(Node):
     def __init__(self):
         super().__init__("iiwa_bridge")
         # ---------------------------------------------------------------- parameters
-        p = self.declare_parameter
-        p("backend", "sim", READ_ONLY)                       # sim | joint_trajectory
-        p("tool", "screwdriver", READ_ONLY)                  # screwdriver | gripper | both (tool changer)
-        p("config_file", "", READ_ONLY)                      # "" = package config/iiwa_bridge.yaml
-        p("cell_geometry_file", "", READ_ONLY)               # "" = package config/cell_geometry.yaml
-        p("urdf_file", "", READ_ONLY)                        # "" = package urdf/iiwa14.urdf
-        p("wrench_topic", "ft_sensor/wrench", READ_ONLY)
-        p("fault_topic", "fixture/fault", READ_ONLY)
-        p("fixture_state_topic", "fixture/state", READ_ONLY)
-        p("lease_topic", "iiwa/operation_lease", READ_ONLY)
-        p("operation_active_topic", "iiwa/operation_active", READ_ONLY)
-        p("joint_states_topic", "joint_states", READ_ONLY)
-        p("tcp_pose_topic", "iiwa/tcp_pose", READ_ONLY)
-        p("command_topic", "joint_trajectory_controller/joint_trajectory", READ_ONLY)
-        p("external_wrench_topic", "", READ_ONLY)            # "" = none (lbr: force_torque_broadcaster/wrench)
-        p("action_name", "iiwa/run_operation", READ_ONLY)
-        p("arm_service", "iiwa/arm", READ_ONLY)
-        p("base_frame_id", "iiwa_base", READ_ONLY)
-        p("joint_names", list(JOINT_NAMES), READ_ONLY)       # driver's names, in A1..A7 order
-        p("initial_joint_positions_rad", [0.0] * 7, READ_ONLY)  # sim; all zero = config home
-        p("screwdriver_url", DEFAULT_URL, READ_ONLY)
-        p("screwdriver_t_index", 0, READ_ONLY)
-        p("gripper_port", "/dev/ttyUSB0", READ_ONLY)
-        p("gripper_device_id", 9, READ_ONLY)
-        p("simulate_tools", True, READ_ONLY)
-        p("simulated_object_width_m", 0.02, READ_ONLY)
-        p("require_ft", True, READ_ONLY)
-        p("require_fixture_state", True, READ_ONLY)
-        p("client_lease_timeout_s", 0.5, READ_ONLY)         # 0 = leases ignored
-        p("joint_state_timeout_s", 0.2, READ_ONLY)
-        p("feedback_period_s", 0.1)
-        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        params = declare_parameters(self, IiwaBridgeParams)
+        g = lambda name: getattr(params, name)  # noqa: E731
 
-        config_file = g("config_file") or None
-        base_config = load_bridge_config(config_file)
+        config_file = params.config_file or None
+        with parameter_errors("config_file", params.config_file, (ConfigError, OSError)):
+            base_config = load_bridge_config(config_file)
         self._config_keys = list(base_config.flat())
-        for key, value in base_config.flat().items():
-            p(key, value)
-        self.config = BridgeConfig.from_flat({k: g(k) for k in self._config_keys}, "<parameters>")
+        values = {key: declare_value(self, key, value, f"bridge configuration {key} (config_file)",
+                                     read_only=False) for key, value in base_config.flat().items()}
+        self.config = BridgeConfig.from_flat(values, "<parameters>")   # ConfigError: exit 2
 
-        self.backend_kind = g("backend")
-        if self.backend_kind not in ("sim", "joint_trajectory"):
-            raise ConfigError(f"parameter backend: {self.backend_kind!r} is not 'sim' or 'joint_trajectory'")
-        self.tool_name = g("tool")
-        if self.tool_name not in ("screwdriver", "gripper", "both"):
-            raise ConfigError(f"parameter tool: {self.tool_name!r} is not 'screwdriver', 'gripper' or 'both'")
-        self.geometry = load_cell_geometry(g("cell_geometry_file") or None)
-        self.kin = IiwaKinematics(g("urdf_file") or None, self.geometry.tool_offsets())
-        self.base_frame_id = g("base_frame_id")
-        lease_timeout = g("client_lease_timeout_s")
-        if not isinstance(lease_timeout, float) or lease_timeout < 0:
-            raise ConfigError(f"parameter client_lease_timeout_s: {lease_timeout!r} is not a number >= 0 "
-                              "(0 = off)")
-        self.feedback_period_s = g("feedback_period_s")
+        self.backend_kind = params.backend
+        self.tool_name = params.tool
+        with parameter_errors("cell_geometry_file", params.cell_geometry_file, (ConfigError, OSError)):
+            self.geometry = load_cell_geometry(params.cell_geometry_file or None)
+        with parameter_errors("urdf_file", params.urdf_file, (IiwaBridgeError, OSError, ValueError)):
+            self.kin = IiwaKinematics(params.urdf_file or None, self.geometry.tool_offsets())
+        self.base_frame_id = params.base_frame_id
+        lease_timeout = params.client_lease_timeout_s
+        self.feedback_period_s = params.feedback_period_s
 
         # ---------------------------------------------------------------- backend
         self.control_group = MutuallyExclusiveCallbackGroup()
@@ -259,9 +274,6 @@ class IiwaBridgeNode(Node):
             if prm.name.startswith("control."):
                 return SetParametersResult(successful=False,
                                            reason=f"{prm.name} is fixed at start-up (restart the node)")
-            if prm.name == "feedback_period_s" and (not isinstance(prm.value, float) or prm.value <= 0):
-                return SetParametersResult(successful=False,
-                                           reason=f"feedback_period_s must be > 0, got {prm.value!r}")
         if not any(prm.name in self._config_keys for prm in params):
             return SetParametersResult(successful=True)
         if self.core.running:
@@ -274,8 +286,8 @@ class IiwaBridgeNode(Node):
 
     def _after_set_parameters(self, params) -> None:
         for prm in params:
-            if prm.name == "feedback_period_s":
-                self.feedback_period_s = prm.value
+            if prm.name == "feedback_period_s":         # checked by declare_parameters' callback
+                self.feedback_period_s = check_value(IiwaBridgeParams, prm.name, prm.value)
         config = self._candidate_config(params)
         if config is not None:
             self.config = config
@@ -487,8 +499,11 @@ class IiwaBridgeNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(IiwaBridgeNode, args=args, num_threads=4,
-                    errors={IiwaBridgeError: (1, "iiwa_bridge")})   # ConfigError is one
+    """``python -m iiwa_bridge.iiwa_bridge_node``; the console script is
+    :func:`iiwa_bridge.entry_points.iiwa_bridge` (stop handlers before this module's imports)."""
+    from .entry_points import iiwa_bridge
+
+    return iiwa_bridge(args)
 
 
 if __name__ == "__main__":
