@@ -80,6 +80,16 @@ def run_node(factory: Spec, *, name: str, args: Sequence[str] | None = None,
         code = _run(factory, name, args, num_threads, single_threaded, config_errors, runtime_errors)
     except KeyboardInterrupt:            # the first stop signal, during the imports
         code = 0
+    except Exception as exc:             # noqa: BLE001 - only the imports get here
+        if stop.stop_requested():
+            # the interrupt landed inside an extension module's import, which reported it as
+            # an ImportError of its own (rclpy's C libraries do): it is the stop, not a fault
+            code = 0
+        else:
+            stop.enter(stop.STOPPING)
+            traceback.print_exc()
+            print(f"{name}: internal error: {type(exc).__name__}: {one_line(exc)}", file=sys.stderr, flush=True)
+            code = 1
     if leave:
         stop.leave(code)
     stop.enter(stop.STOPPING)
