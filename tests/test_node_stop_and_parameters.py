@@ -39,16 +39,18 @@ NODES = {
     "planner": ("fixture_planner_node", "planner", r"planner ready", ["output_dir:={tmp}/out"]),
 }
 
-#: a bad value per node and the start of the one line it must give (after "NAME: invalid configuration: ")
-BAD = {
-    "balloon_hand_io": ("can_interface:=pcan", "parameter can_interface = 'pcan': must be one of virtual"),
-    "iiwa_bridge": ("tool:=hammer", "parameter tool = 'hammer': must be one of screwdriver, gripper, both"),
-    "ft_sensor": ("rate_hz:=5000.0", "parameter rate_hz = 5000.0: must be a finite number in (0, 1000] Hz"),
-    "recorder": ("flush_period_s:=-1", "parameter flush_period_s = -1: must be a finite number in (0, 1] s"),
-    "cell_twin": ("product:=no_such_product", "parameter product = 'no_such_product': unknown product"),
-    "cell_sequencer": ("product:=no_such_product", "parameter product = 'no_such_product': unknown product"),
-    "planner": ("seeds:=0", "parameter seeds = 0: must be an integer in [1, "),
-}
+#: (node, a bad value, the start of the one line it must give after "NODE: invalid configuration: ");
+#: at least one per node, and one of the libraries' own configuration errors (the bridge's)
+BAD = [
+    ("balloon_hand_io", "can_interface:=pcan", "parameter can_interface = 'pcan': must be one of virtual"),
+    ("iiwa_bridge", "tool:=hammer", "parameter tool = 'hammer': must be one of screwdriver, gripper, both"),
+    ("iiwa_bridge", "limits.max_force_n:=-1.0", "<parameters>: field limits.max_force_n: "),
+    ("ft_sensor", "rate_hz:=5000.0", "parameter rate_hz = 5000.0: must be a finite number in (0, 1000] Hz"),
+    ("recorder", "flush_period_s:=-1", "parameter flush_period_s = -1: must be a finite number in (0, 1] s"),
+    ("cell_twin", "product:=no_such_product", "parameter product = 'no_such_product': unknown product"),
+    ("cell_sequencer", "product:=no_such_product", "parameter product = 'no_such_product': unknown product"),
+    ("planner", "seeds:=0", "parameter seeds = 0: must be an integer in [1, "),
+]
 
 #: (moment, signal): seconds after "NAME: starting", or "ready"; both signals share one handler,
 #: so they alternate over the moments instead of doubling the processes (CI has 2 cores)
@@ -123,16 +125,17 @@ def test_a_stop_signal_at_any_moment_exits_0_without_a_traceback(procs, tmp_path
 
 
 def test_a_bad_parameter_exits_2_with_one_line_naming_it(procs, tmp_path):
-    started = {}
-    for i, node in enumerate(NODES):
-        tmp = tmp_path / node
+    assert {node for node, _, _ in BAD} == set(NODES)
+    started = []
+    for i, (node, value, expected) in enumerate(BAD):
+        tmp = tmp_path / f"bad{i}"
         tmp.mkdir()
-        started[node] = procs.start(_command(node) + _params(node, tmp, 43480 + i, BAD[node][0]),
-                                    name=f"{node}-bad", cwd=tmp)
-    for node, proc in started.items():
+        proc = procs.start(_command(node) + _params(node, tmp, 43480 + i, value), name=f"{node}-bad", cwd=tmp)
+        started.append((node, expected, proc))
+    for node, expected, proc in started:
         code = proc.popen.wait(120)
         prefix = f"{node}: invalid configuration: "
         lines = [line for line in proc.output.splitlines() if "invalid configuration" in line]
         assert code == 2 and len(lines) == 1, (node, code, proc.output[-3000:])
-        assert lines[0].startswith(prefix + BAD[node][1]), (node, lines[0])
+        assert lines[0].startswith(prefix + expected), (node, lines[0])
         _clean(proc)
