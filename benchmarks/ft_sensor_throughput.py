@@ -141,7 +141,7 @@ def main() -> int:
         for c in reversed(children):
             c.stop()
 
-    from cell_recorder.bag_reader import bag_info, iter_decoded
+    from cell_bag.reader import bag_info, iter_decoded
     bag = Path(summary["bag"])
     info = bag_info(bag)
     latency_ms, all_latency_ms, stamps = [], [], []

@@ -31,7 +31,7 @@ def recorder_kill(out: Path) -> Row:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from cell_recorder.bag_reader import bag_info, iter_decoded
+    from cell_bag.reader import bag_info, iter_decoded
 
     row = Row("recorder_kill", f"kill -9 of the recorder after {RUN_S:g} s of a {RATE_HZ:g} Hz "
                                "wrench stream with known sequence; cell-bag recover")

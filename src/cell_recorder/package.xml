@@ -9,15 +9,13 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>cell_common</exec_depend>
+  <exec_depend>cell_bag</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>fixture_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <!-- pip: mcap, mcap-ros2-support (no rosdep keys on every platform) -->
-  <exec_depend>python3-mcap</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>ft_sensor_node</test_depend>

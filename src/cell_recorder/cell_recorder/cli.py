@@ -17,7 +17,9 @@ import time
 from datetime import datetime, timezone
 from typing import List, Optional
 
-from cell_recorder.bag_reader import BagInfo, bag_info
+from cell_bag.errors import CellBagError
+from cell_bag.reader import BagInfo, bag_info
+
 from cell_recorder.errors import CellRecorderError
 
 
@@ -58,7 +60,7 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_recover(args) -> int:
-    from cell_recorder.recover import recover_bag
+    from cell_bag.recover import recover_bag
     result = recover_bag(args.bag, args.output)
     if args.json:
         print(json.dumps(result.as_dict(), indent=2))
@@ -135,7 +137,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     args.ros_args = ["cell-bag"] + ros_args
     try:
         return args.func(args)
-    except CellRecorderError as exc:
+    except (CellRecorderError, CellBagError) as exc:
         print(f"cell-bag: {exc}", file=sys.stderr)
         return 2
 

@@ -14,9 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Dict, Iterator, List, Optional, Sequence
 
-from cell_recorder.bag_reader import RawMessage, bag_info, iter_messages
-from cell_recorder.errors import BagError, ConfigError
-from cell_recorder.mcap_bag import QosSpec
+from cell_bag.errors import BagError
+from cell_bag.qos import QosSpec
+from cell_bag.reader import RawMessage, bag_info, iter_messages
+
+from cell_recorder.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -38,7 +40,7 @@ def bag_topics(path: str | Path, topics: Optional[Sequence[str]] = None) -> Dict
     """The topics of a complete bag to replay (all, or those in ``topics``)."""
     info = bag_info(path)
     if not info.complete:
-        raise BagError(f"{path}: bag is incomplete ({'; '.join(info.problems)})")
+        raise BagError(path, f"bag is incomplete ({'; '.join(info.problems)}); run 'cell-bag recover' on it first")
     found = {t.name: PlayTopic(t.name, t.type_name, t.offered_qos, t.message_count)
              for t in info.topics}
     if topics:

@@ -14,7 +14,8 @@ from typing import Dict, Optional, Sequence
 from rclpy.duration import Duration
 from rclpy.node import Node
 
-from cell_recorder.bag_reader import RawMessage
+from cell_bag.reader import RawMessage
+
 from cell_recorder.player import PlayStats, bag_messages, bag_topics, play
 from cell_recorder.ros_types import message_class, publisher_qos
 

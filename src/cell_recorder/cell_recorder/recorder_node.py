@@ -1,14 +1,14 @@
 """ROS 2 node ``recorder``: records the cell's topics into a rosbag2-compatible MCAP bag.
 
-Wiring only; the file format is :mod:`cell_recorder.mcap_bag`. Each listed topic is
+Wiring only; the file format is :mod:`cell_bag.writer`. Each listed topic is
 subscribed as soon as a publisher appears (its type is taken from the graph), with the QoS that
 matches all its publishers (reliable / transient-local when they all offer it, keep-last
 ``qos_depth``), and ``raw=True`` so the CDR bytes go to the bag untouched.
 
 Parameters:
     topics          string list; relative names resolve in the node's namespace
-                    (default: ft_sensor/wrench, cell/trial, cell/stage, fixture/layout,
-                    fixture/state, fixture/fault, joint_states, /diagnostics)
+                    (default: ft_sensor/wrench, cell/trial, cell/stage, cell/stage_status,
+                    fixture/layout, fixture/state, fixture/fault, joint_states, /diagnostics)
     output_dir      directory holding the bags; relative paths resolve against the working
                     directory (default ``bags``)
     bag_name        the bag's directory name (default ``cell_<YYYYmmdd_HHMMSS>``)
@@ -34,12 +34,14 @@ from typing import Dict, List, Optional
 from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
 from rclpy.node import Node
 
-from cell_recorder.errors import CellRecorderError
-from cell_recorder.mcap_bag import BagWriter
+from cell_bag.errors import CellBagError
+from cell_bag.writer import BagWriter
+
+from cell_recorder.errors import ConfigError
 from cell_recorder.ros_types import message_class, qos_spec, subscription_qos
 
-DEFAULT_TOPICS = ["ft_sensor/wrench", "cell/trial", "cell/stage", "fixture/layout",
-                  "fixture/state", "fixture/fault", "joint_states", "/diagnostics"]
+DEFAULT_TOPICS = ["ft_sensor/wrench", "cell/trial", "cell/stage", "cell/stage_status",
+                  "fixture/layout", "fixture/state", "fixture/fault", "joint_states", "/diagnostics"]
 
 
 def _plain_name(name: str) -> Optional[str]:
@@ -84,7 +86,7 @@ class RecorderNode(Node):
         self.qos_depth = depth = p.qos_depth
         discovery = p.discovery_period_s
         chunk_kib = p.chunk_size_kib
-        with parameter_errors("output_dir", p.output_dir, (CellRecorderError, OSError)):
+        with parameter_errors("output_dir", p.output_dir, (CellBagError, OSError)):
             self.writer = BagWriter(self.bag_dir, chunk_size=chunk_kib * 1024,
                                     flush_period_s=p.flush_period_s, compression=p.compression).open()
         self.subs: Dict[str, object] = {}
@@ -118,7 +120,7 @@ class RecorderNode(Node):
             try:
                 msg_type = message_class(type_name)
                 self.writer.add_topic(topic, type_name, offered)
-            except CellRecorderError as exc:
+            except (ConfigError, CellBagError) as exc:
                 if self._warned.get(topic) != str(exc):
                     self._warned[topic] = str(exc)
                     self.get_logger().error(f"cannot record {topic}: {exc}")

@@ -8,9 +8,10 @@ from typing import List, Sequence
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
+from cell_bag.msg_definitions import split_type_name
+from cell_bag.qos import INFINITE_NS, QosSpec
+
 from cell_recorder.errors import ConfigError
-from cell_recorder.mcap_bag import INFINITE_NS, QosSpec
-from cell_recorder.msg_definitions import split_type_name
 
 
 def message_class(type_name: str):

@@ -5,6 +5,7 @@ recorder:
       - ft_sensor/wrench
       - cell/trial
       - cell/stage
+      - cell/stage_status        # the sequencer's progress per stage (latched)
       - fixture/layout
       - fixture/state
       - fixture/fault

@@ -11,7 +11,7 @@ import pytest
 from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from cell_recorder.bag_reader import bag_info, iter_decoded
+from cell_bag.reader import bag_info, iter_decoded
 
 BAD = ("terminate called", "Traceback", "Segmentation", "Aborted", "Exception in thread")
 

@@ -9,9 +9,11 @@ import pytest
 from geometry_msgs.msg import WrenchStamped
 from rclpy.serialization import serialize_message
 
-from cell_recorder.bag_reader import RawMessage
+from cell_bag.qos import QosSpec
+from cell_bag.reader import RawMessage
+from cell_bag.writer import BagWriter
+
 from cell_recorder.errors import ConfigError
-from cell_recorder.mcap_bag import BagWriter, QosSpec
 from cell_recorder.player import play
 
 

@@ -15,9 +15,10 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
-from cell_recorder.bag_reader import bag_info, iter_decoded
-from cell_recorder.mcap_bag import BagWriter, QosSpec
-from cell_recorder.recover import recover_bag
+from cell_bag.qos import QosSpec
+from cell_bag.reader import bag_info, iter_decoded
+from cell_bag.recover import recover_bag
+from cell_bag.writer import BagWriter
 from ft_sensor_node.sim.dynpick_emulator import DynPickEmulator
 
 LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,

@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence, Set, Tuple
 
-from cell_recorder.errors import DefinitionNotFoundError
+from cell_bag.errors import DefinitionNotFoundError
 
 SEPARATOR = "=" * 80
 PRIMITIVE_TYPES = frozenset({

@@ -9,9 +9,9 @@ A bag is a rosbag2 directory, as ``ros2 bag record -s mcap`` makes it::
 The MCAP file follows what rosbag2's MCAP storage plugin writes, so ``ros2 bag info``,
 ``ros2 bag play``, ``mcap_ros2`` and ``rosbags`` accept it:
 
-- header profile ``ros2``; library ``cell_recorder/<version>; mcap-python/<version>``;
+- header profile ``ros2``; library ``cell_bag/<version>; mcap-python/<version>``;
 - one schema per type, named ``pkg/msg/Type``, encoding ``ros2msg``, the full definition with
-  dependencies (:mod:`cell_recorder.msg_definitions`);
+  dependencies (:mod:`cell_bag.msg_definitions`);
 - one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML of
   the publishers' QoS, rosbag2 v9 style) and ``topic_type_hash`` when known;
 - messages with ``log_time`` = receive time and ``publish_time`` = the publisher's source time;
@@ -22,7 +22,7 @@ Crash safety: messages go into chunks of at most ``chunk_size`` bytes, and :meth
 (called at least every ``flush_period_s``, by the writer itself on each write and by the
 recorder's timer) closes the open chunk and hands it to the OS. A ``kill -9`` therefore loses
 at most the last ``flush_period_s`` of data; the completed chunks are salvaged by
-:func:`cell_recorder.recover.recover_bag`.
+:func:`cell_bag.recover.recover_bag`.
 """
 from __future__ import annotations
 
@@ -37,109 +37,14 @@ from typing import Dict, Iterable, List, Optional, Sequence, Union
 import yaml
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
-from cell_recorder.errors import BagError, ConfigError
-from cell_recorder.msg_definitions import MessageDefinitions
+from cell_bag.errors import BagError, ConfigError
+from cell_bag.msg_definitions import MessageDefinitions
+from cell_bag.qos import QosSpec, qos_profiles_yaml
 
 __version__ = "0.1.0"
-LIBRARY = f"cell_recorder/{__version__}; {LIBRARY_IDENTIFIER}"
+LIBRARY = f"cell_bag/{__version__}; {LIBRARY_IDENTIFIER}"
 METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
-
-INFINITE_NS = 9223372036854775807
-"""RMW_DURATION_INFINITE, written as sec 9223372036, nsec 854775807."""
-
-_HISTORY = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
-_RELIABILITY = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown",
-                4: "best_available"}
-_DURABILITY = {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown",
-               4: "best_available"}
-_LIVELINESS = {0: "system_default", 1: "automatic", 2: "manual_by_node", 3: "manual_by_topic",
-               4: "unknown", 5: "best_available"}
-
-
-def _policy(value: Union[int, str], table: Dict[int, str], what: str) -> str:
-    if isinstance(value, bool):
-        raise ConfigError(f"QoS {what}: expected a name or number, got {value!r}")
-    if isinstance(value, int):
-        if value not in table:
-            raise ConfigError(f"QoS {what}: unknown value {value!r}")
-        return table[value]
-    name = str(value).strip().lower()
-    if name not in table.values():
-        raise ConfigError(f"QoS {what}: unknown value {value!r}; expected one of {sorted(table.values())}")
-    return name
-
-
-def _duration(ns: int) -> Dict[str, int]:
-    ns = int(ns)
-    if ns >= INFINITE_NS or ns < 0:
-        return {"sec": 9223372036, "nsec": 854775807}
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
-
-
-def _duration_ns(d: Dict[str, int]) -> int:
-    sec, nsec = int(d["sec"]), int(d["nsec"])
-    if (sec, nsec) in ((9223372036, 854775807), (2147483647, 4294967295), (2147483647, 2147483647)):
-        return INFINITE_NS
-    return sec * 1_000_000_000 + nsec
-
-
-@dataclass(frozen=True)
-class QosSpec:
-    """One publisher's QoS, as rosbag2 stores it (policy names, durations in ns)."""
-
-    history: str = "keep_last"
-    depth: int = 10
-    reliability: str = "reliable"
-    durability: str = "volatile"
-    deadline_ns: int = INFINITE_NS
-    lifespan_ns: int = INFINITE_NS
-    liveliness: str = "automatic"
-    liveliness_lease_duration_ns: int = INFINITE_NS
-    avoid_ros_namespace_conventions: bool = False
-
-    def to_dict(self) -> dict:
-        """The rosbag2 metadata-version-9 mapping."""
-        return {
-            "history": self.history, "depth": int(self.depth), "reliability": self.reliability,
-            "durability": self.durability, "deadline": _duration(self.deadline_ns),
-            "lifespan": _duration(self.lifespan_ns), "liveliness": self.liveliness,
-            "liveliness_lease_duration": _duration(self.liveliness_lease_duration_ns),
-            "avoid_ros_namespace_conventions": bool(self.avoid_ros_namespace_conventions),
-        }
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "QosSpec":
-        """Accepts both the v9 names and the older integer enums."""
-        try:
-            return cls(
-                history=_policy(d["history"], _HISTORY, "history"), depth=int(d["depth"]),
-                reliability=_policy(d["reliability"], _RELIABILITY, "reliability"),
-                durability=_policy(d["durability"], _DURABILITY, "durability"),
-                deadline_ns=_duration_ns(d["deadline"]), lifespan_ns=_duration_ns(d["lifespan"]),
-                liveliness=_policy(d["liveliness"], _LIVELINESS, "liveliness"),
-                liveliness_lease_duration_ns=_duration_ns(d["liveliness_lease_duration"]),
-                avoid_ros_namespace_conventions=bool(d.get("avoid_ros_namespace_conventions", False)))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ConfigError(f"QoS profile {d!r} is incomplete or malformed: {exc}") from None
-
-
-def qos_profiles_yaml(profiles: Sequence[QosSpec]) -> str:
-    """The ``offered_qos_profiles`` channel metadata string (empty for no profiles)."""
-    if not profiles:
-        return ""
-    return yaml.safe_dump([p.to_dict() for p in profiles], default_flow_style=False,
-                          sort_keys=False).strip()
-
-
-def parse_qos_profiles(value: Union[str, list, None]) -> List[QosSpec]:
-    """Read ``offered_qos_profiles`` from channel metadata (a YAML string) or metadata.yaml."""
-    if value is None or value == "":
-        return []
-    items = yaml.safe_load(value) if isinstance(value, str) else value
-    if not isinstance(items, list):
-        raise ConfigError(f"offered_qos_profiles: expected a list, got {items!r}")
-    return [QosSpec.from_dict(item) for item in items]
 
 
 @dataclass
@@ -242,13 +147,13 @@ class BagWriter:
     # ---------------------------------------------------------------- lifecycle
     def open(self) -> "BagWriter":
         if self.bag_dir.exists() and (not self.bag_dir.is_dir() or any(self.bag_dir.iterdir())):
-            raise BagError(f"{self.bag_dir}: exists and is not an empty directory; "
+            raise BagError(self.bag_dir, "exists and is not an empty directory; "
                            "choose another bag_name")
         try:
             self.bag_dir.mkdir(parents=True, exist_ok=True)
             self._file = open(self.mcap_path, "xb")
         except OSError as exc:
-            raise BagError(f"{self.bag_dir}: cannot create the bag: {exc}") from exc
+            raise BagError(self.bag_dir, f"cannot create the bag: {exc}") from exc
         self._writer = Writer(self._file, chunk_size=self.chunk_size,
                               compression=_COMPRESSION[self.compression])
         self._writer.start(profile="ros2", library=LIBRARY)
@@ -280,8 +185,8 @@ class BagWriter:
             if topic in self.topics:
                 existing = self.topics[topic]
                 if existing.type_name != type_name:
-                    raise BagError(f"{self.bag_dir}: topic {topic} already recorded as "
-                                   f"{existing.type_name}, not {type_name}")
+                    raise BagError(self.bag_dir, f"already recorded as {existing.type_name}, "
+                                   f"not {type_name}", topic)
                 return existing
             if type_name not in self._schemas:
                 text = definition if definition is not None else self.definitions.full_text(type_name)
@@ -303,7 +208,7 @@ class BagWriter:
             w = self._require()
             t = self.topics.get(topic)
             if t is None:
-                raise BagError(f"{self.bag_dir}: topic {topic} was not added before writing")
+                raise BagError(self.bag_dir, "was not added before writing", topic)
             t.message_count += 1
             w.add_message(t.channel_id, log_time=int(log_time_ns), data=bytes(data),
                           publish_time=int(publish_time_ns if publish_time_ns else log_time_ns),
@@ -356,5 +261,5 @@ class BagWriter:
 
     def _require(self) -> Writer:
         if self._writer is None or self.closed:
-            raise BagError(f"{self.bag_dir}: bag is not open")
+            raise BagError(self.bag_dir, "bag is not open")
         return self._writer

@@ -1,19 +1,25 @@
-"""BagWriter output read back by mcap_ros2 and by rosbags; truncation and recovery."""
+"""BagWriter output read back by mcap_ros2 and by rosbags; truncation and recovery.
+
+The CDR bytes come from rclpy's serialiser (an independent source of what a ROS publisher
+sends); the module is skipped where rclpy or the message packages are not installed.
+"""
 import shutil
 import time
 from pathlib import Path
 
 import pytest
 import yaml
-from fixture_msgs.msg import TrialMarker
-from geometry_msgs.msg import WrenchStamped
 from mcap.reader import make_reader
-from rclpy.serialization import serialize_message
 
-from cell_recorder.bag_reader import bag_info, iter_decoded, iter_messages
-from cell_recorder.errors import BagError, ConfigError, TruncatedBagError
-from cell_recorder.mcap_bag import BagWriter, QosSpec, parse_qos_profiles, qos_profiles_yaml
-from cell_recorder.recover import recover_bag
+from cell_bag.errors import BagError, ConfigError, TruncatedBagError
+from cell_bag.qos import QosSpec, parse_qos_profiles, qos_profiles_yaml
+from cell_bag.reader import bag_info, iter_decoded, iter_messages
+from cell_bag.recover import recover_bag
+from cell_bag.writer import BagWriter
+
+serialize_message = pytest.importorskip("rclpy.serialization").serialize_message
+TrialMarker = pytest.importorskip("fixture_msgs.msg").TrialMarker
+WrenchStamped = pytest.importorskip("geometry_msgs.msg").WrenchStamped
 
 WRENCH = "geometry_msgs/msg/WrenchStamped"
 TRIAL = "fixture_msgs/msg/TrialMarker"

@@ -1,50 +1,93 @@
-"""Read bags: a ``.mcap`` file or a rosbag2 directory (``metadata.yaml`` + MCAP files).
+"""Read bags: a ``.mcap`` file or a rosbag2 folder (``metadata.yaml`` + MCAP files).
 
-:func:`bag_info` summarises a bag (topics, types, counts, duration) from the MCAP summary when
-the file is complete, and by scanning its completed chunks when it is not (a recording still
-running, or one that was killed: :func:`cell_recorder.recover.recover_bag` makes it whole).
-:func:`iter_messages` yields the serialised messages in log-time order, :func:`iter_decoded`
-decodes them with ``mcap_ros2`` from the schemas embedded in the bag (no message classes needed).
+The one reader of the cell's bags (the recorder's ``cell-bag``, the player, ``cell-margins``):
+
+- :func:`bag_files`: the MCAP files of a bag. A folder's ``metadata.yaml`` must be valid YAML,
+  name MCAP storage (``storage_identifier: mcap``, or none) and list only files that exist; a
+  folder without that list is read as all its ``*.mcap`` files, in name order.
+- :func:`bag_info`: topics, types, counts, QoS, times, from the MCAP summary when the file is
+  complete and by scanning its completed chunks when it is not (a recording still running, or
+  one that was killed: :func:`cell_bag.recover.recover_bag` makes it whole).
+- :func:`iter_messages`: the serialised messages, in log-time order (files merged) or in file
+  order; a file cut off mid-write raises :class:`~cell_bag.errors.TruncatedBagError`, or, with
+  ``allow_truncated``, is read up to its last complete chunk with a note in ``problems``.
+- :func:`iter_decoded`: the same, decoded with ``mcap_ros2`` from the schemas embedded in the
+  bag (no message classes needed).
+- :func:`scan_file`: every intact record of one MCAP file, front to back, CRC-checked chunk by
+  chunk (a damaged chunk is skipped, not the end of the scan).
+
+Every error is a :class:`~cell_bag.errors.BagError` that names the file: no such path, a
+folder with no MCAP file, storage other than MCAP, not an MCAP file (bad magic), corrupt data.
 """
 from __future__ import annotations
 
 import heapq
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, Iterator, List, Optional, Sequence, Tuple
 
 import yaml
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
-from cell_recorder.errors import BagError, TruncatedBagError
-from cell_recorder.mcap_bag import QosSpec, parse_qos_profiles
+from cell_bag.errors import BagError, TruncatedBagError
+from cell_bag.qos import QosSpec, parse_qos_profiles
+
+MAGIC = b"\x89MCAP0\r\n"
+"""The first 8 bytes of every MCAP file."""
+
+#: errors the mcap readers raise on damaged or truncated data
+_DATA_ERRORS = (McapError, struct.error, EOFError, ValueError, KeyError, IndexError)
 
 
 def bag_files(path: str | Path) -> List[Path]:
-    """The MCAP files of a bag: the file itself, or those listed by (or found in) a directory."""
+    """The MCAP files that make up a bag (a file, or a rosbag2 folder), in reading order.
+
+    Raises:
+        BagError: the path does not exist, its ``metadata.yaml`` is not valid YAML, names
+            storage other than MCAP or lists missing files, or the folder holds no MCAP file.
+    """
     p = Path(path)
+    if not p.exists():
+        raise BagError(p, "no such file or directory")
     if p.is_file():
         return [p]
-    if not p.is_dir():
-        raise BagError(f"{p}: no such bag (neither an .mcap file nor a directory)")
     meta = p / "metadata.yaml"
     if meta.is_file():
         try:
-            info = (yaml.safe_load(meta.read_text()) or {}).get("rosbag2_bagfile_information", {})
+            doc = yaml.safe_load(meta.read_text()) or {}
         except yaml.YAMLError as exc:
-            raise BagError(f"{meta}: not valid YAML: {exc}") from None
-        files = [p / f for f in info.get("relative_file_paths", [])]
-        missing = [str(f) for f in files if not f.is_file()]
-        if missing:
-            raise BagError(f"{meta}: lists files that do not exist: {missing}")
-        if files:
+            raise BagError(meta, f"not valid YAML: {exc}") from None
+        info = doc.get("rosbag2_bagfile_information", {}) if isinstance(doc, dict) else {}
+        info = info if isinstance(info, dict) else {}
+        storage = info.get("storage_identifier")
+        if storage not in (None, "", "mcap"):
+            raise BagError(p, f"storage '{storage}' is not supported (only MCAP)")
+        rel = info.get("relative_file_paths") or []
+        if rel:
+            files = [p / str(r) for r in rel]
+            missing = [str(f) for f in files if not f.is_file()]
+            if missing:
+                raise BagError(meta, f"lists files that do not exist: {', '.join(missing)}")
             return files
     files = sorted(p.glob("*.mcap"))
     if not files:
-        raise BagError(f"{p}: directory holds no .mcap file")
+        raise BagError(p, "folder holds no .mcap file")
     return files
+
+
+def _check_magic(path: Path) -> None:
+    """A file that starts with anything but the MCAP magic (or a prefix of it) is not MCAP."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(MAGIC))
+    except OSError as exc:
+        raise BagError(path, f"cannot read: {exc.strerror or exc}") from None
+    if head != MAGIC and not MAGIC.startswith(head):
+        raise BagError(path, "not an MCAP file (bad magic)")
 
 
 @dataclass
@@ -112,7 +155,7 @@ def scan_file(path: Path) -> ScanResult:
     """Read every intact record of one MCAP file, tolerating a truncated or damaged tail.
 
     Chunks are decoded one by one with CRC checks, so a half-written last chunk is skipped
-    instead of ending the scan.
+    instead of ending the scan. Messages are in file order.
     """
     schemas: Dict[int, Schema] = {}
     channels: Dict[int, Channel] = {}
@@ -140,7 +183,7 @@ def scan_file(path: Path) -> ScanResult:
                 elif isinstance(rec, Chunk):
                     try:
                         inner = breakup_chunk(rec, validate_crc=True)
-                    except Exception as exc:  # damaged chunk: skip it, keep going
+                    except Exception as exc:  # noqa: BLE001  (damaged chunk: skip it, keep going)
                         bad += 1
                         error = f"chunk {ok + bad} unreadable: {exc}"
                         continue
@@ -153,26 +196,33 @@ def scan_file(path: Path) -> ScanResult:
                     complete = True
                 else:
                     take(rec)
-        except Exception as exc:  # EOF inside a record, bad magic, garbage
+        except Exception as exc:  # noqa: BLE001  (EOF inside a record, bad magic, garbage)
             error = f"stopped after {ok} chunks: {type(exc).__name__}: {exc}"
     return ScanResult(header, schemas, channels, messages, metadata, ok, bad, complete,
                       "" if complete else (error or "no footer"))
 
 
 def _file_summary(path: Path):
-    """(summary or None, header or None, problem text)."""
+    """(summary or None, header or None, problem text); a non-MCAP file raises BagError."""
+    _check_magic(path)
     try:
         with open(path, "rb") as f:
             reader = make_reader(f)
             header = reader.get_header()
             summary = reader.get_summary()
-            return summary, header, ""
-    except Exception as exc:  # truncated files raise McapError, EndOfFile, struct.error...
+    except Exception as exc:  # noqa: BLE001  (truncated files raise McapError, EndOfFile, struct.error...)
         return None, None, f"{path.name}: no summary ({type(exc).__name__}: {exc})"
+    if summary is None or summary.statistics is None:
+        return None, header, f"{path.name}: no summary statistics"
+    return summary, header, ""
 
 
 def bag_info(path: str | Path) -> BagInfo:
-    """Summarise a bag; never raises for a truncated file (see ``complete``/``problems``)."""
+    """Summarise a bag; never raises for a truncated file (see ``complete``/``problems``).
+
+    Raises:
+        BagError: what :func:`bag_files` raises, or a file that is not MCAP at all.
+    """
     files = bag_files(path)
     p = Path(path)
     counts: Dict[Tuple[str, str], int] = {}
@@ -184,7 +234,7 @@ def bag_info(path: str | Path) -> BagInfo:
     profile = library = ""
     for f in files:
         summary, header, problem = _file_summary(f)
-        if summary is not None and summary.statistics is not None:
+        if summary is not None:
             if header is not None:
                 profile, library = header.profile, header.library
             st = summary.statistics
@@ -230,68 +280,109 @@ def bag_info(path: str | Path) -> BagInfo:
 
 @dataclass(frozen=True)
 class RawMessage:
-    """One serialised message with its channel's facts."""
+    """One serialised message with its channel's facts.
+
+    Attributes:
+        topic, type_name: the channel's topic and its schema's name (``pkg/msg/Type``).
+        log_time_ns, publish_time_ns: the record's times, ns.
+        data: the serialised (CDR) bytes.
+        schema, channel: the MCAP records (schema None where the channel has none).
+        file: the MCAP file it was read from (schema and channel ids are per file).
+    """
 
     topic: str
     type_name: str
     log_time_ns: int
     publish_time_ns: int
     data: bytes
-    schema: Schema
-    channel: Channel
+    schema: Optional[Schema]
+    channel: Optional[Channel]
+    file: Optional[Path] = None
 
 
-def _iter_file(path: Path, topics: Optional[Sequence[str]], allow_truncated: bool
-               ) -> Iterator[RawMessage]:
+def _iter_file(path: Path, topics: Optional[Sequence[str]], allow_truncated: bool,
+               log_time_order: bool, problems: Optional[List[str]]) -> Iterator[RawMessage]:
     summary, _, problem = _file_summary(path)
     wanted = set(topics) if topics else None
     if summary is not None:
         with open(path, "rb") as f:
             reader = make_reader(f)
-            for schema, channel, message in reader.iter_messages(
-                    topics=list(wanted) if wanted else None, log_time_order=True):
-                yield RawMessage(channel.topic, schema.name if schema else "", message.log_time,
-                                 message.publish_time, message.data, schema, channel)
+            try:
+                for schema, channel, message in reader.iter_messages(
+                        topics=list(wanted) if wanted else None, log_time_order=log_time_order):
+                    yield RawMessage(channel.topic, schema.name if schema else "", message.log_time,
+                                     message.publish_time, message.data, schema, channel, path)
+            except _DATA_ERRORS as exc:
+                raise BagError(path, f"corrupt MCAP data: {type(exc).__name__}: {exc}") from None
         return
     if not allow_truncated:
-        raise TruncatedBagError(f"{path}: {problem}; run 'cell-bag recover' on it first")
+        raise TruncatedBagError(path, f"{problem}; run 'cell-bag recover' on it first")
     scan = scan_file(path)
-    msgs = sorted(scan.messages, key=lambda m: m.log_time)
+    if problems is not None:
+        problems.append(f"{path}: file is incomplete ({scan.error}); reading its "
+                        f"{scan.chunks_ok} complete chunks only")
+    msgs = sorted(scan.messages, key=lambda m: m.log_time) if log_time_order else scan.messages
     for m in msgs:
         ch = scan.channels.get(m.channel_id)
         if ch is None or (wanted and ch.topic not in wanted):
             continue
         schema = scan.schemas.get(ch.schema_id)
         yield RawMessage(ch.topic, schema.name if schema else "", m.log_time, m.publish_time,
-                         m.data, schema, ch)
+                         m.data, schema, ch, path)
 
 
 def iter_messages(path: str | Path, topics: Optional[Sequence[str]] = None,
-                  allow_truncated: bool = False) -> Iterator[RawMessage]:
-    """Serialised messages of a bag in log-time order (files merged).
+                  allow_truncated: bool = False, *, log_time_order: bool = True,
+                  problems: Optional[List[str]] = None) -> Iterator[RawMessage]:
+    """Serialised messages of a bag.
+
+    Args:
+        path: an ``.mcap`` file or a rosbag2 folder.
+        topics: only these topics (default: all).
+        allow_truncated: read a file with no summary up to its last complete chunk instead of
+            raising; a note naming the file goes to ``problems``.
+        log_time_order: log-time order, files merged (default); False: file order, file
+            after file (faster, and what a recording's own order is).
+        problems: where notes about worked-around damage are appended.
 
     Raises:
+        BagError: see :func:`bag_files`; a file that is not MCAP or holds corrupt data.
         TruncatedBagError: a file has no summary and ``allow_truncated`` is False.
     """
-    streams = [_iter_file(f, topics, allow_truncated) for f in bag_files(path)]
-    if len(streams) == 1:
-        yield from streams[0]
+    files = bag_files(path)
+    streams = [_iter_file(f, topics, allow_truncated, log_time_order, problems) for f in files]
+    if len(streams) == 1 or not log_time_order:
+        for s in streams:
+            yield from s
         return
     yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
 
 
 def iter_decoded(path: str | Path, topics: Optional[Sequence[str]] = None,
-                 allow_truncated: bool = False) -> Iterator[Tuple[RawMessage, object]]:
-    """(raw message, decoded message) pairs; decoding uses the bag's own ros2msg schemas."""
+                 allow_truncated: bool = False, **kwargs) -> Iterator[Tuple[RawMessage, object]]:
+    """(raw message, decoded message) pairs; decoding uses the bag's own ros2msg schemas.
+
+    ``kwargs`` go to :func:`iter_messages`.
+
+    Raises:
+        BagError: no decoder for a channel, or a message that does not decode (naming file,
+            topic and log time).
+    """
     from mcap_ros2.decoder import DecoderFactory
 
-    factory = DecoderFactory()
-    decoders: Dict[int, object] = {}
-    for raw in iter_messages(path, topics, allow_truncated):
-        key = raw.schema.id if raw.schema is not None else -1
+    factories: Dict[str, DecoderFactory] = {}     # per file: DecoderFactory caches by schema id
+    decoders: Dict[Tuple[str, int], object] = {}
+    for raw in iter_messages(path, topics, allow_truncated, **kwargs):
+        key = (str(raw.file), raw.schema.id if raw.schema is not None else -1)
         if key not in decoders:
+            factory = factories.setdefault(key[0], DecoderFactory())
             decoders[key] = factory.decoder_for(raw.channel.message_encoding, raw.schema)
             if decoders[key] is None:
-                raise BagError(f"{path}: no decoder for topic {raw.topic} "
-                               f"({raw.channel.message_encoding}, {raw.type_name})")
-        yield raw, decoders[key](raw.data)  # type: ignore[operator]
+                raise BagError(raw.file or path, f"no decoder ({raw.channel.message_encoding}, "
+                               f"{raw.type_name or 'no schema'})", raw.topic)
+        try:
+            msg = decoders[key](raw.data)  # type: ignore[operator]
+        except Exception as exc:  # noqa: BLE001  (bytes from an unknown writer)
+            raise BagError(raw.file or path, f"cannot decode message at log time {raw.log_time_ns} ns: "
+                           f"{type(exc).__name__}: {exc}", raw.topic) from None
+        yield raw, msg

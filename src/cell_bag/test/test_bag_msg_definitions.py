@@ -4,10 +4,9 @@ import re
 import pytest
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
-from rclpy.serialization import serialize_message
 
-from cell_recorder.errors import DefinitionNotFoundError
-from cell_recorder.msg_definitions import SEPARATOR, MessageDefinitions, field_types
+from cell_bag.errors import DefinitionNotFoundError
+from cell_bag.msg_definitions import SEPARATOR, MessageDefinitions, field_types
 
 
 def _decode(type_name, text, data):
@@ -25,6 +24,8 @@ def test_wrench_stamped_has_every_dependency_once_in_rosbag2_layout():
 
 
 def test_definitions_decode_what_rclpy_serialises():
+    serialize_message = pytest.importorskip("rclpy.serialization").serialize_message
+    pytest.importorskip("fixture_msgs.msg")
     from fixture_msgs.msg import BalloonHand, FixtureLayout, TrialMarker
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
@@ -47,10 +48,11 @@ def test_definitions_decode_what_rclpy_serialises():
     assert [h.model for h in d.hands] == ["SGB10", "SGB20", "SGB30"]
     assert d.hands[2].position.y == -0.04 and list(d.stage_feasible) == [True, False]
 
-    tm = TrialMarker(object="screwdriver", kind="directional", name="x-p", trial=3, active=True)
+    tm = TrialMarker(object="screwdriver", kind="directional", name="x-p", trial=3, active=True,
+                     stage=2)
     d = _decode("fixture_msgs/msg/TrialMarker", defs.full_text("fixture_msgs/msg/TrialMarker"),
                 serialize_message(tm))
-    assert (d.kind, d.name, d.trial, d.active) == ("directional", "x-p", 3, True)
+    assert (d.kind, d.name, d.trial, d.active, d.stage) == ("directional", "x-p", 3, True, 2)
 
     js = JointState(name=["a1", "a2"], position=[0.1, -0.2], velocity=[], effort=[1.0, 2.0])
     d = _decode("sensor_msgs/msg/JointState", defs.full_text("sensor_msgs/msg/JointState"),

@@ -2,7 +2,7 @@
 
 The recorder flushes completed chunks at least every ``flush_period_s``; a file cut anywhere
 still holds its header and every chunk written before the cut. :func:`recover_bag` reads those
-with ``mcap.stream_reader.StreamReader`` (see :func:`cell_recorder.bag_reader.scan_file`:
+with ``mcap.stream_reader.StreamReader`` (see :func:`cell_bag.reader.scan_file`:
 chunk by chunk, CRC-checked, a damaged tail skipped) and writes them into a new, complete
 MCAP file with summary, statistics, the ``rosbag2`` metadata record and ``metadata.yaml``.
 
@@ -19,10 +19,10 @@ from typing import Dict, Optional
 import yaml
 from mcap.writer import CompressionType, Writer
 
-from cell_recorder.bag_reader import scan_file
-from cell_recorder.errors import BagError
-from cell_recorder.mcap_bag import (LIBRARY, ROS_DISTRO, TopicStats, bag_metadata,
-                                    parse_qos_profiles, write_metadata_yaml)
+from cell_bag.errors import BagError
+from cell_bag.qos import parse_qos_profiles
+from cell_bag.reader import bag_info, scan_file
+from cell_bag.writer import LIBRARY, ROS_DISTRO, TopicStats, bag_metadata, write_metadata_yaml
 
 
 @dataclass
@@ -53,19 +53,19 @@ def _target_file(path: Path) -> Path:
     if path.is_dir():
         files = sorted(path.glob("*.mcap"))
         if len(files) != 1:
-            raise BagError(f"{path}: expected exactly one .mcap file to recover, found "
+            raise BagError(path, f"expected exactly one .mcap file to recover, found "
                            f"{[f.name for f in files]}")
         return files[0]
-    raise BagError(f"{path}: no such bag")
+    raise BagError(path, "no such file or directory")
 
 
 def recover_file(src: Path, dst: Path) -> RecoverResult:
     """Write the intact records of ``src`` into a complete MCAP file ``dst`` (must not exist)."""
     scan = scan_file(src)
     if scan.header is None:
-        raise BagError(f"{src}: not an MCAP file, or cut before its header ({scan.error})")
+        raise BagError(src, f"not an MCAP file, or cut before its header ({scan.error})")
     if scan.header.profile != "ros2":
-        raise BagError(f"{src}: MCAP profile is {scan.header.profile!r}, not 'ros2'")
+        raise BagError(src, f"MCAP profile is {scan.header.profile!r}, not 'ros2'")
     topics: Dict[int, TopicStats] = {}
     with open(dst, "xb") as f:
         w = Writer(f, chunk_size=1024 * 1024, compression=CompressionType.NONE)
@@ -122,7 +122,6 @@ def recover_bag(path: str | os.PathLike, output: Optional[str | os.PathLike] = N
     src = _target_file(path)
     is_dir = path.is_dir()
     if output is None:
-        from cell_recorder.bag_reader import bag_info
         info = bag_info(path)
         if info.complete and (not is_dir or info.has_metadata_yaml):
             # nothing to salvage: leave a good bag untouched
@@ -147,18 +146,17 @@ def recover_bag(path: str | os.PathLike, output: Optional[str | os.PathLike] = N
         out = Path(output)
         if is_dir:
             if out.exists() and any(out.iterdir()):
-                raise BagError(f"{out}: exists and is not empty")
+                raise BagError(out, "exists and is not empty")
             out.mkdir(parents=True, exist_ok=True)
             dst = out / f"{out.name}_0.mcap"
             bag_dir, final_name = out, dst.name
         else:
             if out.exists():
-                raise BagError(f"{out}: exists; choose another output")
+                raise BagError(out, "exists; choose another output")
             dst, bag_dir, final_name = out, None, out.name
         result = recover_file(src, dst)
     if bag_dir is not None:
         # re-read the recovered file's own summary for exact types, QoS and times
-        from cell_recorder.bag_reader import bag_info
         info = bag_info(bag_dir / final_name)
         topics = [TopicStats(t.name, t.type_name, t.offered_qos, t.type_hash, 0, t.message_count)
                   for t in info.topics]
