@@ -13,6 +13,7 @@
   <exec_depend>python3-mujoco</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>cell_common</exec_depend>
+  <exec_depend>cell_bag</exec_depend>
   <exec_depend>fixture_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -61,11 +61,24 @@ def process_bag_trials(paths: Sequence[PathLike], config: ProcessingConfig, *,
     return trials, notes
 
 
+def _location(t: TrialResult) -> Tuple[Optional[int], int]:
+    """A trial's place: (stage, trial index); stage None for bags recorded without stages."""
+    return t.spec.stage, t.spec.trial
+
+
+def _location_order(loc: Tuple[Optional[int], int]) -> Tuple[bool, int, int]:
+    return loc[0] is not None, loc[0] or 0, loc[1]
+
+
+def _describe_location(loc: Tuple[Optional[int], int]) -> str:
+    return f"trial {loc[1]}" if loc[0] is None else f"stage {loc[0]} trial {loc[1]}"
+
+
 def _location_means(trials: Sequence[TrialResult]) -> np.ndarray:
-    by_loc: Dict[int, List[Dict[str, float]]] = {}
+    by_loc: Dict[Tuple[Optional[int], int], List[Dict[str, float]]] = {}
     for t in trials:
-        by_loc.setdefault(t.spec.trial, []).append(t.peaks)
-    return np.array([peaks_matrix(by_loc[k]).mean(axis=0) for k in sorted(by_loc)])
+        by_loc.setdefault(_location(t), []).append(t.peaks)
+    return np.array([peaks_matrix(by_loc[k]).mean(axis=0) for k in sorted(by_loc, key=_location_order)])
 
 
 def summarise_trials(trials: Sequence[TrialResult], config: ProcessingConfig
@@ -73,7 +86,8 @@ def summarise_trials(trials: Sequence[TrialResult], config: ProcessingConfig
     """Group processed trials by object and operation / direction; aggregate; add margins.
 
     Rules (see the README): location operations (``config.location_operations``) average
-    repeated trials of one location first, then the locations; operations with at least
+    repeated trials of one location (stage and trial index) first, then the locations;
+    operations with at least
     ``config.trim_min_trials`` trials (or locations) are trimmed per response column;
     directional tests are trimmed only with ``config.trim_directional``.
     """
@@ -88,12 +102,13 @@ def summarise_trials(trials: Sequence[TrialResult], config: ProcessingConfig
         hists: Dict[str, Dict[str, History]] = {"operation": {}, "directional": {}}
         for kind, names in kinds.items():
             for name, ts in names.items():
-                seen: Dict[int, List[str]] = {}
+                seen: Dict[Tuple[Optional[int], int], List[str]] = {}
                 for t in ts:
-                    seen.setdefault(t.spec.trial, []).append(t.spec.source)
+                    seen.setdefault(_location(t), []).append(t.spec.source)
                 repeated = {k: v for k, v in seen.items() if len(v) > 1}
                 if repeated:
-                    listing = "; ".join(f"trial {k} in {', '.join(v)}" for k, v in sorted(repeated.items()))
+                    listing = "; ".join(f"{_describe_location(k)} in {', '.join(repeated[k])}"
+                                        for k in sorted(repeated, key=_location_order))
                     notes.append(f"object {obj}: {kind} '{name}': trial indices recorded more than once "
                                  f"({listing}); all recordings kept")
                 if kind == "operation" and name in config.location_operations:

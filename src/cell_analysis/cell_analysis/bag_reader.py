@@ -1,17 +1,21 @@
-"""Read recorded sessions: rosbag2-style MCAP files to wrench time series and trial markers.
+"""Recorded sessions to what the analysis needs: wrench time series and trial markers.
 
-A *bag* is either one ``.mcap`` file or a rosbag2 folder (``metadata.yaml`` plus the
-``.mcap`` files it lists; without a list, every ``*.mcap`` in the folder, by name).
-Messages are decoded with ``mcap_ros2`` from the schemas embedded in the bag, so no
-ROS installation and no generated message classes are needed. Where a bag carries
-no usable schema for one of the two topics, the definitions this module knows
-(:data:`BUILTIN_DEFINITIONS`) are used instead and a warning says so.
+Files are found, checked and read by the cell's one bag reader, :mod:`cell_bag.reader` (no
+ROS): a *bag* is one ``.mcap`` file or a rosbag2 folder (``metadata.yaml`` naming MCAP storage
+and listing its ``.mcap`` files; without a list, every ``*.mcap`` in the folder, by name). A file
+cut off mid-write (no summary, a partial last chunk) is read up to its last complete chunk, with
+a warning. This module decodes the two topics the analysis reads from the schemas embedded in
+the bag (``mcap_ros2``: no generated message classes needed). Where a bag carries no usable
+schema for one of the two topics, the definitions this module knows (:data:`BUILTIN_DEFINITIONS`)
+are used instead and a warning says so.
 
-Times: the ``header.stamp`` of each message, in integer nanoseconds; a zero stamp
-falls back to the record's log time.
+Times: the ``header.stamp`` of each message, in integer nanoseconds; a zero stamp falls back to
+the record's log time.
 
-A file that was cut off mid-write (no summary, a partial last chunk) is read up to
-its last complete record, with a warning.
+Stages: ``TrialMarker.stage`` (the disassembly stage, 0 = intact) was appended to the message
+after bags had been recorded. A bag written before it embeds the old definition, so its markers
+decode without the field: :attr:`Marker.stage` is then ``None`` (stage unknown), and such trials
+are keyed with stage unknown, which keeps their tables exactly what they were.
 """
 from __future__ import annotations
 
@@ -19,14 +23,12 @@ import struct
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-import yaml
-from mcap.exceptions import InvalidMagic, McapError
-from mcap.reader import make_reader
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
+from cell_bag import errors as bag_errors
+from cell_bag import reader as bag_reader
+from mcap.records import Channel, Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from .errors import BagError, CellAnalysisWarning
@@ -37,21 +39,23 @@ WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
 TRIAL_TYPE = "fixture_msgs/msg/TrialMarker"
 
 _SEP = "=" * 80 + "\n"
+_HEADER_DEPS = (_SEP + "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+                + _SEP + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n")
+_MARKER_FIELDS = "std_msgs/Header header\nstring object\nstring kind\nstring name\nuint32 trial\nbool active\n"
 #: ros2msg definitions (dependencies concatenated as rosbag2 writes them) used when a bag
 #: has no usable schema for a topic.
 BUILTIN_DEFINITIONS: Dict[str, str] = {
     WRENCH_TYPE: (
-        "std_msgs/Header header\nWrench wrench\n"
-        + _SEP + "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
-        + _SEP + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+        "std_msgs/Header header\nWrench wrench\n" + _HEADER_DEPS
         + _SEP + "MSG: geometry_msgs/Wrench\nVector3 force\nVector3 torque\n"
         + _SEP + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
     ),
-    TRIAL_TYPE: (
-        "std_msgs/Header header\nstring object\nstring kind\nstring name\nuint32 trial\nbool active\n"
-        + _SEP + "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
-        + _SEP + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
-    ),
+    TRIAL_TYPE: _MARKER_FIELDS + "uint8 stage\n" + _HEADER_DEPS,
+}
+#: Earlier definitions tried, in order, where the built-in one does not decode a message
+#: (a schema-less bag recorded before ``TrialMarker.stage``).
+LEGACY_DEFINITIONS: Dict[str, Tuple[str, ...]] = {
+    TRIAL_TYPE: (_MARKER_FIELDS + _HEADER_DEPS,),
 }
 
 
@@ -66,6 +70,8 @@ class Marker:
         name: operation or direction name.
         trial: 0-based trial index within (object, name).
         active: True at the start of the active interval, False at its end.
+        stage: disassembly stage (0 = intact), or None where the bag's marker definition has
+            no ``stage`` field (recorded before it existed).
     """
 
     stamp_ns: int
@@ -74,6 +80,7 @@ class Marker:
     name: str
     trial: int
     active: bool
+    stage: Optional[int] = None
 
 
 @dataclass
@@ -97,38 +104,20 @@ class BagData:
     warnings: List[str] = field(default_factory=list)
 
 
+def _analysis_error(exc: bag_errors.BagError) -> BagError:
+    return exc if isinstance(exc, BagError) else BagError(exc.path, exc.reason, exc.topic)
+
+
 def bag_files(path: str | Path) -> List[Path]:
-    """The MCAP files that make up a bag (a file, or a rosbag2 folder).
+    """The MCAP files that make up a bag (a file, or a rosbag2 folder): :func:`cell_bag.reader.bag_files`.
 
     Raises:
         BagError: the path does not exist, is not MCAP storage, or holds no MCAP file.
     """
-    p = Path(path)
-    if not p.exists():
-        raise BagError(str(path), "no such file or directory")
-    if p.is_file():
-        return [p]
-    meta = p / "metadata.yaml"
-    if meta.is_file():
-        try:
-            info = yaml.safe_load(meta.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise BagError(str(meta), f"metadata.yaml is not valid YAML: {exc}") from None
-        bag_info = info.get("rosbag2_bagfile_information", {}) if isinstance(info, dict) else {}
-        storage = bag_info.get("storage_identifier") if isinstance(bag_info, dict) else None
-        if storage not in (None, "", "mcap"):
-            raise BagError(str(path), f"storage '{storage}' is not supported (only MCAP)")
-        rel = bag_info.get("relative_file_paths") if isinstance(bag_info, dict) else None
-        if rel:
-            files = [p / r for r in rel]
-            missing = [str(f) for f in files if not f.is_file()]
-            if missing:
-                raise BagError(str(path), f"metadata.yaml lists missing files: {', '.join(missing)}")
-            return files
-    files = sorted(p.glob("*.mcap"))
-    if not files:
-        raise BagError(str(path), "folder holds no .mcap file")
-    return files
+    try:
+        return bag_reader.bag_files(path)
+    except bag_errors.BagError as exc:
+        raise _analysis_error(exc) from None
 
 
 def _normalise_type(name: str) -> str:
@@ -138,51 +127,15 @@ def _normalise_type(name: str) -> str:
     return name
 
 
-def _iter_records(file: Path, topics: Sequence[str], notes: List[str], all_topics: set
-                  ) -> Iterator[Tuple[Optional[Schema], Channel, Message]]:
-    """Messages on ``topics`` in file order; salvages a file cut off mid-write.
-
-    Every topic that has a channel in the file is added to ``all_topics``.
-    """
-    with open(file, "rb") as stream:
-        try:
-            reader = make_reader(stream)
-            summary = reader.get_summary()
-        except InvalidMagic:
-            raise BagError(str(file), "not an MCAP file (bad magic)") from None
-        except (McapError, struct.error, EOFError, ValueError) as exc:
-            summary = None
-            notes.append(f"{file}: file is incomplete ({type(exc).__name__}: {exc}); "
-                         "reading its complete records only")
-        if summary is not None:
-            all_topics.update(c.topic for c in summary.channels.values())
+def _first_that_decodes(decoders: Sequence[Callable[[bytes], object]]) -> Callable[[bytes], object]:
+    def decode(data: bytes) -> object:
+        for dec in decoders[:-1]:
             try:
-                yield from reader.iter_messages(topics=list(topics), log_time_order=False)
-            except (McapError, struct.error, EOFError, ValueError) as exc:
-                raise BagError(str(file), f"corrupt MCAP data: {exc}") from None
-            return
-        stream.seek(0)
-        schemas: Dict[int, Schema] = {}
-        channels: Dict[int, Channel] = {}
-        records = StreamReader(stream).records
-        while True:
-            try:
-                record = next(records)
-            except StopIteration:
-                return
-            except Exception as exc:  # noqa: BLE001  (any decode failure marks the cut)
-                notes.append(f"{file}: stopped at the first incomplete record ({type(exc).__name__})")
-                return
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-                all_topics.add(record.topic)
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is None or channel.topic not in topics:
-                    continue
-                yield schemas.get(channel.schema_id), channel, record
+                return dec(data)
+            except Exception:  # noqa: BLE001  (not this layout: try the next definition)
+                continue
+        return decoders[-1](data)
+    return decode
 
 
 class _TopicDecoder:
@@ -193,15 +146,17 @@ class _TopicDecoder:
         self._topic = topic
         self._expected = expected_type
         self._notes = notes
-        self._factory = DecoderFactory()
+        self._factories: Dict[str, DecoderFactory] = {}     # per file: schema ids are per file
         self._decoders: Dict[Tuple[str, int], Callable[[bytes], object]] = {}
         self._builtin: Optional[Callable[[bytes], object]] = None
 
     def _builtin_decoder(self) -> Callable[[bytes], object]:
         if self._builtin is None:
-            schema = Schema(id=-1, name=self._expected, encoding="ros2msg",
-                            data=BUILTIN_DEFINITIONS[self._expected].encode())
-            self._builtin = DecoderFactory().decoder_for("cdr", schema)
+            texts = (BUILTIN_DEFINITIONS[self._expected],) + LEGACY_DEFINITIONS.get(self._expected, ())
+            decoders = [DecoderFactory().decoder_for("cdr", Schema(id=-1, name=self._expected,
+                                                                   encoding="ros2msg", data=t.encode()))
+                        for t in texts]
+            self._builtin = decoders[0] if len(decoders) == 1 else _first_that_decodes(decoders)
         return self._builtin
 
     def decoder(self, file: Path, schema: Optional[Schema], channel: Channel) -> Callable[[bytes], object]:
@@ -218,7 +173,7 @@ class _TopicDecoder:
         dec = None
         if schema is not None and schema.encoding == "ros2msg" and schema.data:
             try:
-                dec = self._factory.decoder_for("cdr", schema)
+                dec = self._factories.setdefault(str(file), DecoderFactory()).decoder_for("cdr", schema)
             except Exception as exc:  # noqa: BLE001  (schema text from an unknown writer)
                 self._notes.append(f"{file}: topic {self._topic}: embedded schema unusable ({exc}); "
                                    f"using the built-in {self._expected} definition")
@@ -281,53 +236,62 @@ def read_bag(path: str | Path, *, wrench_topic: str = WRENCH_TOPIC,
         trial_topic: _TopicDecoder(source, trial_topic, TRIAL_TYPE, notes),
     }
     seen_topics: Dict[str, int] = {}
-    all_topics: set = set()
     stamps: List[int] = []
     values: List[Tuple[float, float, float, float, float, float]] = []
     markers: List[Tuple[int, int, Marker]] = []
     order = 0
     fast_ok: Dict[Tuple[str, int], bool] = {}
-    for file in files:
-        for schema, channel, message in _iter_records(file, (wrench_topic, trial_topic), notes, all_topics):
-            topic = channel.topic
+    messages = bag_reader.iter_messages(path, (wrench_topic, trial_topic), allow_truncated=True,
+                                        log_time_order=False, problems=notes)
+    try:
+        for raw in messages:
+            topic, channel, file, data = raw.topic, raw.channel, raw.file, raw.data
             seen_topics[topic] = seen_topics.get(topic, 0) + 1
-            if topic == wrench_topic and fast_ok.get((str(file), channel.id)):
+            key = (str(file), channel.id)
+            if topic == wrench_topic and fast_ok.get(key):
                 try:
-                    stamp, row = _fast_wrench(message.data)
-                    stamps.append(stamp if stamp != 0 else int(message.log_time))
+                    stamp, row = _fast_wrench(data)
+                    stamps.append(stamp if stamp != 0 else int(raw.log_time_ns))
                     values.append(row)
                     continue
                 except (struct.error, ValueError):
                     pass  # this message is not laid out as expected: decode it the general way
-            dec = decoders[topic].decoder(file, schema, channel)
+            dec = decoders[topic].decoder(file, raw.schema, channel)
             try:
-                msg = dec(message.data)
-                stamp = _stamp_ns(msg, message.log_time)
+                msg = dec(data)
+                stamp = _stamp_ns(msg, raw.log_time_ns)
                 if topic == wrench_topic:
                     f = msg.wrench.force  # type: ignore[attr-defined]
                     m = msg.wrench.torque  # type: ignore[attr-defined]
                     row = (float(f.x), float(f.y), float(f.z), float(m.x), float(m.y), float(m.z))
                     stamps.append(stamp)
                     values.append(row)
-                    key = (str(file), channel.id)
                     if key not in fast_ok:
                         try:
-                            f_stamp, f_row = _fast_wrench(message.data)
-                            fast_ok[key] = (f_stamp or int(message.log_time)) == stamp and f_row == row
+                            f_stamp, f_row = _fast_wrench(data)
+                            fast_ok[key] = (f_stamp or int(raw.log_time_ns)) == stamp and f_row == row
                         except (struct.error, ValueError):
                             fast_ok[key] = False
                 else:
+                    stage = getattr(msg, "stage", None)
                     mk = Marker(stamp, str(msg.object), str(msg.kind), str(msg.name),  # type: ignore[attr-defined]
-                                int(msg.trial), bool(msg.active))  # type: ignore[attr-defined]
+                                int(msg.trial), bool(msg.active),  # type: ignore[attr-defined]
+                                None if stage is None else int(stage))
                     markers.append((stamp, order, mk))
                     order += 1
             except BagError:
                 raise
             except Exception as exc:  # noqa: BLE001  (bytes from an unknown writer)
-                raise BagError(str(file), f"cannot decode message at log time {message.log_time} ns: "
+                raise BagError(str(file), f"cannot decode message at log time {raw.log_time_ns} ns: "
                                f"{type(exc).__name__}: {exc}", topic) from None
+    except bag_errors.BagError as exc:
+        raise _analysis_error(exc) from None
     for topic in (wrench_topic, trial_topic):
         if topic not in seen_topics:
+            try:
+                all_topics = {t.name for t in bag_reader.bag_info(path).topics}
+            except bag_errors.BagError as exc:
+                raise _analysis_error(exc) from None
             if topic in all_topics:
                 raise BagError(source, "topic has no messages", topic)
             present = ", ".join(sorted(all_topics)) or "none"

@@ -6,28 +6,23 @@ problems that only cost one trial (a truncated trial, a data gap) are reported a
 """
 from __future__ import annotations
 
-from typing import Optional
+from cell_bag.errors import BagError as _BagFileError
 
 
 class CellAnalysisError(Exception):
     """Root of all errors raised by ``cell_analysis``."""
 
 
-class BagError(CellAnalysisError):
+class BagError(CellAnalysisError, _BagFileError):
     """A bag cannot be read or lacks what the analysis needs.
+
+    Also a :class:`cell_bag.errors.BagError` (the bag reader's errors come through as this one).
 
     Args:
         path: the bag file or rosbag2 folder.
         reason: what is wrong.
         topic: the topic concerned, if any.
     """
-
-    def __init__(self, path: str, reason: str, topic: Optional[str] = None):
-        self.path = str(path)
-        self.topic = topic
-        self.reason = reason
-        where = f"{self.path}: topic {topic}" if topic else self.path
-        super().__init__(f"{where}: {reason}")
 
 
 class PeaksFileError(CellAnalysisError):

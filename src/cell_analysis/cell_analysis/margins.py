@@ -283,8 +283,9 @@ class MarginReport:
             "processing": None if self.config is None else self.config.to_dict(),
             "trials": [
                 {
-                    "source": t.spec.source, "object": t.spec.object, "kind": t.spec.kind,
-                    "name": t.spec.name, "trial": t.spec.trial, "duration_s": t.spec.duration_s,
+                    "source": t.spec.source, "object": t.spec.object, "stage": t.spec.stage,
+                    "kind": t.spec.kind, "name": t.spec.name, "trial": t.spec.trial,
+                    "duration_s": t.spec.duration_s,
                     "n_samples": t.n_samples, "n_baseline": t.n_baseline,
                     "offset": [float(x) for x in t.offset], "peaks": dict(t.peaks),
                 }

@@ -4,21 +4,20 @@ The steps follow the paper's "Experimental Setup and Data Processing" and
 "Directional External-Load Resistance" sections, made exact:
 
 1. **Active interval**: from a trial's start marker (``active=True``) to its end marker
-   (``active=False``) with the same (object, kind, name, trial); both ends included.
+   (``active=False``) with the same (object, stage, kind, name, trial); both ends included.
+   Markers of bags recorded before ``TrialMarker.stage`` have stage None (unknown).
 2. **Offset** (the stationary signal): the per-axis *median* of the wrench samples in
    the ``baseline_s`` before the start marker (strictly before it), not reaching back
    past the end of the bag's previous active interval. Subtracted from every sample.
    The paper names the median for the directional tests and "the initial stationary
    signal" for the operations; the median is used for both.
-3. **Responses**: the corrected components and the resultants ``|F| = ||(Fx, Fy, Fz)||``,
-   ``|M| = ||(Mx, My, Mz)||``, per sample.
-4. **Smoothing**: a centred moving average over ``smoothing_s`` (0.1 s) of time, on the
-   signed components and on the resultants, inside the active interval (windows are
-   cut at its ends). Windows are in time, so any sample rate works.
-5. **Peaks**: the maxima of ``|smoothed|`` over the active interval, one per response
-   column (:data:`COLUMNS`). These are taken at the native samples: a peak does not
-   depend on how time is normalised, and a coarser progress grid could only miss it.
-6. **Progress histories**: the smoothed absolute responses, linearly interpolated on
+3. **Responses, smoothing, peaks**: :func:`cell_bag.peaks.extract_peaks`, the one peak
+   definition (the twin's experiments use it too; its docstring says why it is this one):
+   the corrected components and the resultants ``|F| = ||(Fx, Fy, Fz)||``,
+   ``|M| = ||(Mx, My, Mz)||`` per sample; a centred moving average over ``smoothing_s``
+   (0.1 s) of time, inside the active interval (windows cut at its ends); the maxima of
+   ``|smoothed|``, one per response column (:data:`COLUMNS`), at the native samples.
+4. **Progress histories**: the smoothed absolute responses, linearly interpolated on
    ``progress_points`` evenly spaced points of 0..100 % progress, for the figures.
 
 A trial is skipped (with a reason) where it has no end marker, too few stationary
@@ -32,12 +31,13 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from cell_bag.peaks import COLUMNS, extract_peaks, moving_average, responses
+
 from .bag_reader import TRIAL_TOPIC, Marker
 from .errors import CellAnalysisError
 
-#: Response columns, in the paper's table order: absolute force components, force
-#: resultant, absolute moment components, moment resultant (N, N·m).
-COLUMNS: Tuple[str, ...] = ("Fx", "Fy", "Fz", "F", "Mx", "My", "Mz", "M")
+__all__ = ["COLUMNS", "UNITS", "KINDS", "ProcessingConfig", "TrialSpec", "TrialResult", "TrialSkipped",
+           "pair_markers", "process_trial", "peaks_matrix", "moving_average", "responses"]
 #: Units of :data:`COLUMNS`.
 UNITS: Dict[str, str] = {c: ("N" if c.startswith("F") else "N·m") for c in COLUMNS}
 #: Marker kinds.
@@ -115,6 +115,7 @@ class TrialSpec:
         source: the bag it came from.
         object, kind, name, trial: as in the markers.
         start_ns, end_ns: marker stamps, ns.
+        stage: as in the markers (None: recorded before ``TrialMarker.stage``, unknown).
     """
 
     source: str
@@ -124,13 +125,14 @@ class TrialSpec:
     trial: int
     start_ns: int
     end_ns: int
+    stage: Optional[int] = None
 
     @property
     def duration_s(self) -> float:
         return (self.end_ns - self.start_ns) * 1e-9
 
     def describe(self) -> str:
-        return f"{self.object} {self.kind} '{self.name}' trial {self.trial}"
+        return _describe(self.object, self.stage, self.kind, self.name, self.trial)
 
 
 @dataclass
@@ -158,8 +160,13 @@ class TrialResult:
     n_baseline: int
 
 
+def _describe(obj: str, stage: Optional[int], kind: str, name: str, trial: int) -> str:
+    at = "" if stage is None else f" stage {stage}"
+    return f"{obj}{at} {kind} '{name}' trial {trial}"
+
+
 def _describe_marker(m: Marker) -> str:
-    return f"{m.object} {m.kind} '{m.name}' trial {m.trial}"
+    return _describe(m.object, m.stage, m.kind, m.name, m.trial)
 
 
 def pair_markers(markers: Sequence[Marker], source: str,
@@ -179,7 +186,7 @@ def pair_markers(markers: Sequence[Marker], source: str,
     """
     notes: List[str] = []
     where = f"{source}: topic {topic}"
-    open_: Dict[Tuple[str, str, str, int], Marker] = {}
+    open_: Dict[Tuple[str, Optional[int], str, str, int], Marker] = {}
     specs: List[TrialSpec] = []
     for m in markers:
         if m.kind not in KINDS:
@@ -189,7 +196,7 @@ def pair_markers(markers: Sequence[Marker], source: str,
         if not m.object or not m.name:
             notes.append(f"{where}: {_describe_marker(m)}: empty object or name; marker ignored")
             continue
-        key = (m.object, m.kind, m.name, m.trial)
+        key = (m.object, m.stage, m.kind, m.name, m.trial)
         if m.active:
             if key in open_:
                 notes.append(f"{where}: {_describe_marker(m)}: started again at "
@@ -204,44 +211,12 @@ def pair_markers(markers: Sequence[Marker], source: str,
             notes.append(f"{where}: {_describe_marker(m)}: end marker not after its start; skipped")
         else:
             specs.append(TrialSpec(source, m.object, m.kind, m.name, m.trial,
-                                   start.stamp_ns, m.stamp_ns))
+                                   start.stamp_ns, m.stamp_ns, m.stage))
     for m in open_.values():
         notes.append(f"{where}: {_describe_marker(m)}: start marker at {m.stamp_ns * 1e-9:.3f} s "
                      "has no end marker (truncated trial); skipped")
     specs.sort(key=lambda s: (s.start_ns, s.end_ns))
     return specs, notes
-
-
-def moving_average(stamps_ns: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
-    """Centred moving average over a window of time.
-
-    Args:
-        stamps_ns: sample times, ns, ascending, shape ``n``.
-        values: samples, ``n`` or ``n x k``.
-        window_s: full window width, s; sample ``i`` averages the samples within
-            ``window_s / 2`` of it (fewer at the ends of the series).
-
-    Returns:
-        The averages, same shape as ``values``.
-    """
-    v = np.asarray(values, dtype=np.float64)
-    flat = v.ndim == 1
-    v2 = v[:, None] if flat else v
-    t = np.asarray(stamps_ns, dtype=np.int64)
-    half = int(round(window_s * 0.5e9))
-    lo = np.searchsorted(t, t - half, side="left")
-    hi = np.searchsorted(t, t + half, side="right")
-    csum = np.vstack([np.zeros((1, v2.shape[1])), np.cumsum(v2, axis=0)])
-    out = (csum[hi] - csum[lo]) / (hi - lo)[:, None]
-    return out[:, 0] if flat else out
-
-
-def responses(corrected: np.ndarray) -> np.ndarray:
-    """Signed components and resultants, ``n x 8`` in :data:`COLUMNS` order, from ``n x 6``."""
-    c = np.asarray(corrected, dtype=np.float64)
-    f = np.linalg.norm(c[:, :3], axis=1)
-    m = np.linalg.norm(c[:, 3:], axis=1)
-    return np.column_stack([c[:, 0], c[:, 1], c[:, 2], f, c[:, 3], c[:, 4], c[:, 5], m])
 
 
 def process_trial(stamps_ns: np.ndarray, wrench: np.ndarray, spec: TrialSpec,
@@ -287,11 +262,11 @@ def process_trial(stamps_ns: np.ndarray, wrench: np.ndarray, spec: TrialSpec,
                            f"the active interval (need {config.min_baseline_samples})")
     offset = np.median(wrench[b0:a0], axis=0)
     ts = t[a0:a1]
-    smoothed = np.abs(moving_average(ts, responses(wrench[a0:a1] - offset), config.smoothing_s))
-    imax = np.argmax(smoothed, axis=0)
+    pk = extract_peaks(ts, wrench[a0:a1] - offset, config.smoothing_s)
+    smoothed = pk.smoothed
     span = float(end - start)
-    peaks = {c: float(smoothed[imax[k], k]) for k, c in enumerate(COLUMNS)}
-    peak_progress = {c: float((ts[imax[k]] - start) / span) for k, c in enumerate(COLUMNS)}
+    peaks = pk.values
+    peak_progress = {c: float((ts[pk.index[c]] - start) / span) for c in COLUMNS}
     progress = np.linspace(0.0, 1.0, config.progress_points)
     rel = (ts - start) / span
     history = np.column_stack([np.interp(progress, rel, smoothed[:, k]) for k in range(len(COLUMNS))])

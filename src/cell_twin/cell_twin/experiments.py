@@ -4,8 +4,9 @@ Each function drives the twin, records the F/T sensor under the fixture at every
 a :class:`LoadTrial`: the raw and baseline-subtracted wrench histories (the paper subtracts the median
 stationary wrench before loading), how the trial ended, the support state and the discrete events.
 :func:`trial_peaks` extracts the pre-termination peaks the way the paper's Table
-tab:directional_limits does (0.1 s moving window, then max of the absolute incremental components
-and resultants).
+tab:directional_limits does, with the one peak definition the margin analysis of recorded bags
+uses too (:func:`cell_bag.peaks.extract_peaks`: a centred 0.1 s window of time, cut at the
+interval's ends, then the max of the absolute incremental components and resultants).
 
 Directions (:data:`DIRECTIONS`): ``x-p x-n y-p y-n z-p`` translate the grasping tool along world
 axes; ``a-p a-n b-p b-n c-p c-n`` rotate it about axes through the TCP parallel to world z, y, x
@@ -19,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
+from cell_bag.peaks import COLUMNS, SMOOTHING_S, extract_peaks
 
 from .errors import TwinSpecError, TwinStateError
 from .model_builder import topside_z
@@ -32,7 +34,8 @@ DIRECTIONS: Dict[str, Tuple[str, int, int]] = {
     "c-p": ("r", 0, 1), "c-n": ("r", 0, -1),
 }
 
-PEAK_KEYS = ("Fx", "Fy", "Fz", "F", "Mx", "My", "Mz", "M")
+#: the peak columns, N and N*m (:data:`cell_bag.peaks.COLUMNS`)
+PEAK_KEYS = COLUMNS
 
 
 @dataclass
@@ -76,35 +79,26 @@ class LoadTrial:
         """(n, 3) incremental moment (baseline subtracted)."""
         return self.torque - self.baseline[3:]
 
-    def peaks(self, smooth_s: float = 0.1) -> Dict[str, float]:
+    def peaks(self, smooth_s: float = SMOOTHING_S) -> Dict[str, float]:
         """Pre-termination peaks, see :func:`trial_peaks`."""
         return trial_peaks(self, smooth_s)
 
 
-def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
-    if n <= 1 or len(x) < 2:
-        return x
-    n = min(n, len(x))
-    k = np.ones(n) / n
-    pad = np.concatenate([np.full(n // 2, x[0]), x, np.full(n - 1 - n // 2, x[-1])])
-    return np.convolve(pad, k, mode="valid")
-
-
-def trial_peaks(trial: LoadTrial, smooth_s: float = 0.1) -> Dict[str, float]:
+def trial_peaks(trial: LoadTrial, smooth_s: float = SMOOTHING_S) -> Dict[str, float]:
     """Peaks of ``|dFx| |dFy| |dFz| |dF| |dMx| |dMy| |dMz| |dM|`` between load start and termination.
 
-    Each incremental component and resultant is smoothed with a ``smooth_s`` moving window first
-    (the paper: 0.1 s). Keys: :data:`PEAK_KEYS`; N and N*m.
+    :func:`cell_bag.peaks.extract_peaks` on the baseline-subtracted samples of
+    ``[load_start_s, end_s]``: each incremental component and resultant is smoothed with a centred
+    ``smooth_s`` window of time (the paper: 0.1 s), cut at the interval's ends, then the maximum
+    of its absolute value is taken. Keys: :data:`PEAK_KEYS`; N and N*m; all 0 where the interval
+    holds no sample.
     """
     sel = (trial.t >= trial.load_start_s) & (trial.t <= trial.end_s + 1e-12)
     if not np.any(sel):
         return {k: 0.0 for k in PEAK_KEYS}
-    dt = float(np.median(np.diff(trial.t))) if len(trial.t) > 1 else 1.0
-    n = max(1, int(round(smooth_s / dt)))
-    df, dm = trial.d_force[sel], trial.d_torque[sel]
-    cols = [df[:, 0], df[:, 1], df[:, 2], np.linalg.norm(df, axis=1),
-            dm[:, 0], dm[:, 1], dm[:, 2], np.linalg.norm(dm, axis=1)]
-    return {k: float(np.max(np.abs(_moving_average(c, n)))) for k, c in zip(PEAK_KEYS, cols)}
+    stamps_ns = np.round(trial.t[sel] * 1e9).astype(np.int64)
+    corrected = np.hstack([trial.d_force[sel], trial.d_torque[sel]])
+    return extract_peaks(stamps_ns, corrected, smooth_s).values
 
 
 class _Recorder:

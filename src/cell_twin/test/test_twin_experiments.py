@@ -28,9 +28,14 @@ def test_x_push_on_a_good_layout_rises_then_collapses(make_twin):
 
 def test_z_p_ends_with_the_gripper_detaching_while_the_hands_hold(make_twin):
     twin = make_twin("SGB30", mass=1.0)
-    trial = directional_load(twin, "z-p", rate_m_s=0.01)
+    # slow enough that the 0.1 s window resolves the rise (0.64 s of loading): the window, cut at
+    # the termination, averages the last 50 ms of it, so a rise as short as the window reads low
+    trial = directional_load(twin, "z-p", rate_m_s=0.002)
     assert trial.termination == "gripper-detached" and not trial.lost
-    assert trial.peaks()["Fz"] == pytest.approx(twin.config.grip.pull_out_force_n, rel=0.10)
+    loading = (trial.t >= trial.load_start_s) & (trial.t <= trial.end_s)
+    raw = float(np.abs(trial.d_force[loading, 2]).max())
+    assert raw == pytest.approx(twin.config.grip.pull_out_force_n, rel=0.05)     # lets go there
+    assert 0.9 * raw < trial.peaks()["Fz"] < raw
     assert twin.sealed() == [True, True, True]
     assert not twin.support_state().lost
 
