@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from cell_analysis import analyse_bags
+from cell_bag.reader import bag_info
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +43,16 @@ def test_layout_planned_and_applied_is_all_stage_feasible(demo):
 def test_the_bag_carries_every_trial_and_the_report_is_written(demo):
     out, bags, _ = demo
     (bag,) = list(bags.iterdir())
-    report = analyse_bags([bag], warn=False).to_dict()["objects"]["screwdriver"]
+    full = analyse_bags([bag], warn=False).to_dict()
+    report = full["objects"]["screwdriver"]
+    # every marker carries its stage (dis-2 comes off at stage 1, dis-3 at stage 2), and the
+    # sequencer's progress is recorded beside them
+    stages = {}
+    for t in full["trials"]:
+        stages.setdefault(t["name"], set()).add(t["stage"])
+    assert stages.pop("dis-2") == {1} and stages.pop("dis-3") == {2}
+    assert all(v == {0} for v in stages.values()), stages
+    assert "/cell/stage_status" in {t.name for t in bag_info(bag).topics}
     assert set(report["operations"]) == {"removal", "tightening", "dis-1", "dis-2", "dis-3"}
     assert set(report["directions"]) == {"x-p", "y-n", "z-p", "a-p", "b-n", "c-p"}
     # the fixture held through every operation: every margin positive, as in the paper

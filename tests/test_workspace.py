@@ -49,7 +49,7 @@ def test_trial_marker_has_exactly_the_contract_fields():
     from fixture_msgs.msg import TrialMarker
     assert TrialMarker.get_fields_and_field_types() == {
         "header": "std_msgs/Header", "object": "string", "kind": "string", "name": "string",
-        "trial": "uint32", "active": "boolean"}
+        "trial": "uint32", "active": "boolean", "stage": "uint8"}
 
 
 @pytest.mark.parametrize("pkg,exe", ALL_EXES, ids=[f"{p}/{e}" for p, e in ALL_EXES])

@@ -10,6 +10,10 @@ active interval of ``duration_s`` whose wrench is ``offset + amplitude * sin(pi 
 ``active=True`` is stamped at the first active instant, ``active=False`` at the last.
 So each component's true peak is ``|amplitude|`` and each resultant's the norm of its
 amplitude triple, at 50 % progress.
+
+Markers are written as bags recorded before ``TrialMarker.stage`` existed (the definition
+without it) unless ``write_bag(..., with_stage=True)``: then with the definition that ends in
+``uint8 stage`` and each marker's ``stage`` (its plan's, 0 where the plan has none).
 """
 from __future__ import annotations
 
@@ -65,6 +69,24 @@ TRIAL_MARKER_DEF = "\n".join([
     "uint32 nanosec",
 ]) + "\n"
 
+TRIAL_MARKER_STAGE_DEF = "\n".join([
+    "std_msgs/Header header",
+    "string object",
+    "string kind",
+    "string name",
+    "uint32 trial",
+    "bool active",
+    "uint8 stage",
+    _LINE,
+    "MSG: std_msgs/Header",
+    "builtin_interfaces/Time stamp",
+    "string frame_id",
+    _LINE,
+    "MSG: builtin_interfaces/Time",
+    "int32 sec",
+    "uint32 nanosec",
+]) + "\n"
+
 _QOS_RELIABLE = yaml.safe_dump([{
     "history": 1, "depth": 1000, "reliability": 1, "durability": 2,
     "deadline": {"sec": 2147483647, "nsec": 4294967295},
@@ -90,6 +112,7 @@ class TrialPlan:
     rest_before_s: float = 1.0
     rest_after_s: float = 0.4
     offset: Optional[Tuple[float, float, float, float, float, float]] = None
+    stage: Optional[int] = None
 
     def true_peaks(self) -> Dict[str, float]:
         f, m = np.abs(self.force), np.abs(self.moment)
@@ -136,6 +159,8 @@ def synth_session(plans: Sequence[TrialPlan], *, rate_hz: float = 50.0,
         for stamp, active in ((start_ns, True), (end_ns, False)):
             markers.append({"stamp_ns": int(stamp), "object": plan.object, "kind": plan.kind,
                             "name": plan.name, "trial": plan.trial, "active": active})
+            if plan.stage is not None:
+                markers[-1]["stage"] = plan.stage
         k += tau.size
     return Session(np.concatenate(stamps), np.vstack(rows), markers)
 
@@ -151,11 +176,12 @@ def write_bag(path: Path, session: Session, *, wrench_topic: str = WRENCH_TOPIC,
               markers: Optional[Sequence[dict]] = None,
               sample_slice: slice = slice(None), qos_metadata: bool = True,
               frame_id=lambda k: "ft_sensor", empty_wrench_schema: bool = False,
-              log_jitter_ns: int = 0) -> Path:
+              log_jitter_ns: int = 0, with_stage: bool = False) -> Path:
     """Write a session as one MCAP file (profile ros2, ros2msg schemas, CDR).
 
     Log times lag the stamps by ``log_delay_ns``; with ``zero_header_stamps`` the header
-    stamps are zero and only the log times carry the time.
+    stamps are zero and only the log times carry the time. ``with_stage``: markers with the
+    ``stage`` field (otherwise as recorded before it existed).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -163,7 +189,8 @@ def write_bag(path: Path, session: Session, *, wrench_topic: str = WRENCH_TOPIC,
     with open(path, "wb") as stream:
         writer = Writer(stream, chunk_size=chunk_size)
         wrench_schema = writer.register_msgdef("geometry_msgs/msg/WrenchStamped", WRENCH_STAMPED_DEF)
-        marker_schema = writer.register_msgdef("fixture_msgs/msg/TrialMarker", TRIAL_MARKER_DEF)
+        marker_schema = writer.register_msgdef("fixture_msgs/msg/TrialMarker",
+                                               TRIAL_MARKER_STAGE_DEF if with_stage else TRIAL_MARKER_DEF)
         if empty_wrench_schema:
             empty_id = writer._writer.register_schema("geometry_msgs/msg/WrenchStamped", "ros2msg", b"")
             writer._channel_ids[wrench_topic] = writer._writer.register_channel(
@@ -192,6 +219,8 @@ def write_bag(path: Path, session: Session, *, wrench_topic: str = WRENCH_TOPIC,
                 stamp = _stamp(0) if zero_header_stamps else _stamp(m["stamp_ns"])
                 msg = {"header": {"stamp": stamp, "frame_id": ""}, "object": m["object"], "kind": m["kind"],
                        "name": m["name"], "trial": m["trial"], "active": m["active"]}
+                if with_stage:
+                    msg["stage"] = m.get("stage", 0)
                 events.append((m["stamp_ns"] + log_delay_ns, 1, trial_topic, msg))
         events.sort(key=lambda e: (e[0], e[1]))
         for log_time, _, topic, msg in events:
@@ -258,7 +287,8 @@ def rosbag2_schema_text(top: Tuple[str, str], deps: Sequence[Tuple[str, str]]) -
 
 def write_bag_rclpy(path: Path, session: Session) -> Path:
     """Write a session the way a ROS recorder does: rclpy-serialized CDR, mcap's plain Writer,
-    schemas from the installed .msg files, QoS metadata on the channels."""
+    schemas from the installed .msg files, QoS metadata on the channels. The markers are the
+    installed ``TrialMarker``: with its ``stage`` (the marker's, default 0) where it has one."""
     from builtin_interfaces.msg import Time
     from fixture_msgs.msg import TrialMarker
     from geometry_msgs.msg import WrenchStamped
@@ -289,6 +319,8 @@ def write_bag_rclpy(path: Path, session: Session) -> Path:
         for m in session.markers:
             msg = TrialMarker(object=m["object"], kind=m["kind"], name=m["name"], trial=m["trial"],
                               active=m["active"])
+            if hasattr(msg, "stage"):
+                msg.stage = m.get("stage", 0)
             msg.header.stamp = Time(sec=m["stamp_ns"] // 10**9, nanosec=m["stamp_ns"] % 10**9)
             events.append((m["stamp_ns"], mc, serialize_message(msg)))
         events.sort(key=lambda e: e[0])

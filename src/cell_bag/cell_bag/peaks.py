@@ -18,8 +18,8 @@ samples or in time, or what happens at the ends of the interval. The choices mad
    late, and cut at the termination it would miss up to half a window of the rise. Offline there
    is no reason for a causal filter. (The on-line support-loss detector in ``iiwa_bridge`` must be
    causal, and is a detector, not this extractor.)
-2. **A window of time, not of samples.** 0.1 s is 5 samples at the DynPick's 50 Hz and 51 at the
-   twin's 500 Hz; counting in time gives the same physical smoothing at any rate and handles the
+2. **A window of time, not of samples.** 0.1 s is 5 samples at the DynPick's 50 Hz and 101 at the
+   twin's 1 kHz; counting in time gives the same physical smoothing at any rate and handles the
    irregular stamps of a recording.
 3. **Cut at the interval's ends, not padded.** Near the start or the termination the mean is over
    the samples that exist. Padding with copies of the end sample (the twin's earlier rule) gives

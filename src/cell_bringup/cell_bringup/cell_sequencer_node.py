@@ -3,7 +3,8 @@
 For each trial of the stage (cell_bringup.protocol) it asks for a repositioning of the object
 (`cell/reposition`, fixture_msgs/srv/Reposition: the twin in the simulated cell, an operator on the
 real one), sends the operation to the arm (`iiwa/run_operation`, fixture_msgs/action/RunOperation),
-and publishes a TrialMarker on `cell/trial` where the operation's load phase starts and ends.
+and publishes a TrialMarker (with the stage) on `cell/trial` where the operation's load phase
+starts and ends.
 Progress goes to `cell/stage_status` (latched).
 
 From its start it publishes its name on `iiwa/operation_lease` (std_msgs/String, `lease_rate_hz`):
@@ -283,7 +284,7 @@ class CellSequencerNode(Node):
 
     def mark(self, trial, active):
         msg = TrialMarker(object=self.product.name, kind=trial.kind, name=trial.name,
-                          trial=trial.trial, active=active)
+                          trial=trial.trial, active=active, stage=self._stage)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.trial_pub.publish(msg)
 

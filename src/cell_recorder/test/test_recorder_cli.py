@@ -127,3 +127,16 @@ def test_qos_adaptation_for_recording_and_replay():
     pub = publisher_qos([latched])
     assert pub.durability == DurabilityPolicy.TRANSIENT_LOCAL and pub.depth >= 10
     assert publisher_qos([lossy]).reliability == ReliabilityPolicy.BEST_EFFORT
+
+
+def test_default_topics_record_the_stage_status_and_match_the_config_file():
+    from pathlib import Path
+
+    import yaml
+
+    from cell_recorder.recorder_node import DEFAULT_TOPICS
+
+    config = Path(__file__).resolve().parents[1] / "config" / "recorder.yaml"
+    topics = yaml.safe_load(config.read_text())["recorder"]["ros__parameters"]["topics"]
+    assert topics == DEFAULT_TOPICS
+    assert {"cell/trial", "cell/stage", "cell/stage_status"} <= set(DEFAULT_TOPICS)
