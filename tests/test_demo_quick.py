@@ -50,7 +50,7 @@ def test_the_bag_carries_every_trial_and_the_report_is_written(demo):
     stages = {}
     for t in full["trials"]:
         stages.setdefault(t["name"], set()).add(t["stage"])
-    assert stages.pop("dis-2") == {1} and stages.pop("dis-3") == {2}
+    assert stages.pop("dis-2", None) == {1} and stages.pop("dis-3", None) == {2}, stages
     assert all(v == {0} for v in stages.values()), stages
     assert "/cell/stage_status" in {t.name for t in bag_info(bag).topics}
     assert set(report["operations"]) == {"removal", "tightening", "dis-1", "dis-2", "dis-3"}
