@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 from pathlib import Path
 from typing import Callable, List, Optional
@@ -102,6 +104,8 @@ def _run_evaluate(args) -> int:
     lay = read_layout(args.layout)
     models = lay.model_indices(ev.models.names)
     rep = ev.evaluate_layout(lay.positions, models, weights=args.weights, hand_ids=lay.ids)
+    for warning in rep.warnings:
+        print(f"fixture-planner: warning: {args.layout}: {warning}", file=sys.stderr)
     print(format_report(rep, verbose=args.verbose))
     if args.json:
         out = Path(args.json)
@@ -200,6 +204,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:
+        # the reader left (`... | head`): end quietly, as a command killed by SIGPIPE would; stdout
+        # goes to /dev/null so the interpreter's final flush cannot raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
 
 
 if __name__ == "__main__":

@@ -18,7 +18,8 @@ from .errors import LayoutError, format_validation_error
 
 
 class _HandModel(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # strict: JSON's true and "0.143" are not coordinates, nor "1" an id (an integer is a float)
+    model_config = ConfigDict(extra="forbid", strict=True)
     id: int = Field(ge=1, le=3)
     model: str = Field(min_length=1)
     position: List[Annotated[float, Field(allow_inf_nan=False)]] = Field(min_length=3, max_length=3)

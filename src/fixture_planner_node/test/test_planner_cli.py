@@ -77,3 +77,45 @@ def test_console_script_is_installed():
     assert exe.exists()
     r = subprocess.run([str(exe), "products"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "screwdriver" in r.stdout
+
+
+def _console(*args, **kwargs):
+    return subprocess.run([str(Path(sys.executable).with_name("fixture-planner")), *args], text=True, timeout=120,
+                          **kwargs)
+
+
+def test_a_reader_that_leaves_ends_the_output_quietly():
+    """`fixture-planner evaluate ... | head`: the reader is gone before the report is written."""
+    import os
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        r = _console("evaluate", "--product", "screwdriver", "--layout", str(EXAMPLES / "screwdriver_layout.json"),
+                     "--verbose", stdout=write_end, stderr=subprocess.PIPE)
+    finally:
+        os.close(write_end)
+    assert r.returncode == 141 and "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr, r.stderr
+
+
+def test_a_layout_height_off_the_surface_is_warned_not_silently_ignored(tmp_path, capsys):
+    data = json.loads((EXAMPLES / "screwdriver_layout.json").read_text())
+    data["hands"][0]["position"][2] = 0.05            # 50 mm above a hand that sits on the surface
+    f = tmp_path / "high.json"
+    f.write_text(json.dumps(data))
+    assert main(["evaluate", "--product", "screwdriver", "--layout", str(f)]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: {f}: hand 1: z = 50.0 mm" in err and "z is not used" in err
+    assert main(["evaluate", "--product", "screwdriver", "--layout", str(EXAMPLES / "screwdriver_layout.json")]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_a_bad_value_in_the_config_file_is_blamed_on_that_file(tmp_path, capsys):
+    from fixture_planner_node.config import loading
+    text = Path(loading.__file__).resolve().parents[2].joinpath("config", "planner.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("alpha_sf: 2.0", "alpha_sf: -1.0", 1))
+    assert main(["evaluate", "--product", "screwdriver", "--config", str(bad), "--layout",
+                 str(EXAMPLES / "screwdriver_layout.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"fixture-planner: error: {bad}: physics.alpha_sf") and "-1.0" in err
+    assert "product.yaml" not in err and len(err.splitlines()) == 1

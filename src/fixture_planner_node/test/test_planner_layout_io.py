@@ -32,6 +32,10 @@ def test_round_trip_sorted_by_id(tmp_path):
     ({"hands": [dict(GOOD["hands"][0], id=4)] + GOOD["hands"][1:]}, "hands.0.id"),
     ({"hands": [dict(GOOD["hands"][0], colour=1)] + GOOD["hands"][1:]}, "hands.0.colour"),
     ([1, 2, 3], "JSON object"),
+    # JSON's true and a quoted number are not coordinates, nor a quoted id an id
+    ({"hands": [dict(GOOD["hands"][0], position=[True, 0.0, 0.0])] + GOOD["hands"][1:]}, r"hands.0.position.0.*True"),
+    ({"hands": [dict(GOOD["hands"][0], position=["0.143", 0.0, 0.0])] + GOOD["hands"][1:]}, r"hands.0.position.0.*'0.143'"),
+    ({"hands": [dict(GOOD["hands"][0], id="1")] + GOOD["hands"][1:]}, r"hands.0.id.*'1'"),
 ])
 def test_bad_layouts_name_the_field(data, needle):
     with pytest.raises(LayoutError, match=needle):

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .thresholds import at_least, at_most
+
 
 def external_wrench(mass: float, g0: float, d_g: np.ndarray, cog: np.ndarray, f_op: np.ndarray,
                     p_op: np.ndarray, t_op: np.ndarray) -> np.ndarray:
@@ -145,14 +147,15 @@ def torsion_demand(t_op: np.ndarray, active: np.ndarray) -> np.ndarray:
 
 
 def force_residual(positions: np.ndarray, cog: np.ndarray, active: np.ndarray, f: np.ndarray,
-                   wrench: np.ndarray, t_op: np.ndarray) -> np.ndarray:
+                   wrench: np.ndarray, t_op: np.ndarray, disc_moments=None) -> np.ndarray:
     """Diagnostic residual norm ``|A^F f + w_F|`` of the force problem of Eq. force_torque_demand,
     where w_F is the external wrench without the direct torque (that one is the torsion problem's,
     which the hands always balance exactly when any is active).
 
     Args:
         positions (..., 3, 3) [m], cog (..., 3) [m], active (..., 3), f (..., 3) [N],
-        wrench (..., 6) the full external wrench, t_op (...,) the direct torque about z [N*m].
+        wrench (..., 6) the full external wrench, t_op (...,) the direct torque about z [N*m],
+        disc_moments (..., 3, 2) the discs' bending moments (M_x, M_y) where they carry any.
 
     Returns:
         (...,) residual norms (N and N*m mixed, as in the paper's least-squares problem).
@@ -161,4 +164,101 @@ def force_residual(positions: np.ndarray, cog: np.ndarray, active: np.ndarray, f
     w_f = np.array(wrench, dtype=float, copy=True)
     w_f[..., 5] -= t_op
     r = np.einsum("...ij,...j->...i", A, f) + w_f
+    if disc_moments is not None:
+        r[..., 3:5] += np.asarray(disc_moments, float).sum(axis=-2)
     return np.linalg.norm(r, axis=-1)
+
+
+def disc_allocation(dx: np.ndarray, dy: np.ndarray, active: np.ndarray, r_disc: np.ndarray,
+                    w_reduced: np.ndarray):
+    """Demands when each active hand may also carry a bending moment on its suction disc.
+
+    The point forces alone cannot balance a moment about the line of two hands, or of three
+    collinear ones; the paper leaves that moment in the residual. A suction disc of radius R
+    carries a bending moment ``m_i`` (about an axis in its plane) by shifting its pressure
+    toward the rim, up to ``(f_i + F_cap) R`` (:func:`bending_capacity`, the twin's peel
+    criterion). Here the reduced equilibrium ``sum_i f_i a_i + sum_i (0, m_i) + w_r = 0`` is
+    solved exactly, with the minimum of ``sum_i f_i^2 + sum_i |m_i|^2 / R_i^2``: a newton on the
+    disc's rim costs what a newton of point force costs, so the units agree and the solution is
+    a smooth function of the hand positions (no jump at collinearity). It is
+    ``f = A^T y``, ``m_i = R_i^2 (y_Mx, y_My)`` with ``(A A^T + diag(0, S, S)) y = -w_r``,
+    ``S = sum_active R_i^2``; that matrix is positive definite whenever a hand is active.
+
+    Args:
+        dx, dy: (..., 3) hand offsets from the CoG [m]; active: (..., 3) bool; r_disc: (..., 3)
+            disc radii R_suc [m] (broadcast against dx); w_reduced: (..., L, 3) reduced external
+            wrenches (F_z, M_x, M_y) about the CoG, L load cases sharing the geometry.
+
+    Returns:
+        ``(f, moments)``: (..., L, 3) point forces [N] and (..., L, 3, 2) the discs' bending
+        moments (M_x, M_y) [N*m] (0 for inactive hands).
+    """
+    act = np.asarray(active, bool)
+    a = reduced_matrix(np.asarray(dx, float), np.asarray(dy, float), act)         # (..., 3, n)
+    r2 = np.where(act, np.asarray(r_disc, float) ** 2, 0.0)                       # (..., 3)
+    s = r2.sum(axis=-1)
+    m = np.einsum("...in,...jn->...ij", a, a)
+    m[..., 1, 1] += s
+    m[..., 2, 2] += s
+    none = ~act.any(axis=-1)
+    m[none] = np.eye(3)                       # no active hand: nothing to allocate
+    y = -np.linalg.solve(m[..., None, :, :], np.asarray(w_reduced, float)[..., None])[..., 0]  # (..., L, 3)
+    f = np.einsum("...in,...li->...ln", a, y)
+    moments = r2[..., None, :, None] * y[..., None, 1:]
+    return f, moments
+
+
+def bending_capacity(f: np.ndarray, f_cap: np.ndarray, r_disc: np.ndarray) -> np.ndarray:
+    """``(f_i + F_cap_i) R_i``: the moment a suction disc pressed with ``f_i`` (+ = compression) and
+    held by a suction capacity ``F_cap_i`` carries before it peels [N*m] (0 once in net tension
+    beyond the capacity)."""
+    return np.maximum(np.asarray(f, float) + f_cap, 0.0) * r_disc
+
+
+def reduced_residual(dx: np.ndarray, dy: np.ndarray, active: np.ndarray, f: np.ndarray,
+                     w_reduced: np.ndarray) -> np.ndarray:
+    """``|A f + w_r|`` per load case: what the point forces leave unbalanced of (F_z, M_x, M_y).
+
+    dx, dy, active: (..., 3); f: (..., L, 3); w_reduced: (..., L, 3). Returns (..., L, 3)."""
+    a = reduced_matrix(np.asarray(dx, float), np.asarray(dy, float), np.asarray(active, bool))
+    return np.einsum("...in,...ln->...li", a, f) + w_reduced
+
+
+def contact_demands(P: np.ndarray, dx: np.ndarray, dy: np.ndarray, active: np.ndarray, r_disc: np.ndarray,
+                    f_cap: np.ndarray, w_reduced: np.ndarray) -> dict:
+    """The demands of every (candidate, CoG case, load case) and whether the contacts hold them.
+
+    The paper's minimum-norm point forces (Eq. force_torque_demand, ``P`` from
+    :func:`min_norm_pinv`) decide wherever they balance the load exactly and hold in tension.
+    Where they cannot, because the hands lie on one line (two hands, three collinear) or their
+    lever is too short for the suction, the discs may carry bending as well
+    (:func:`disc_allocation`): a moment that neither can carry makes the load case infeasible
+    instead of vanishing into the residual, and the verdict no longer jumps at collinearity.
+
+    Args:
+        P: (N, Cc, 3, 3); dx, dy: (N, Cc, 3) hand offsets from each CoG case [m]; active: (N, 3);
+        r_disc: (N, 3) R_suc [m]; f_cap: (N, 3) F_suc / alpha_sf [N]; w_reduced: (Cc, L, 3).
+
+    Returns:
+        dict of (N, Cc, L, ...) arrays: ``f`` point forces [N], ``force_ok`` (the allocation holds
+        in tension and bending), ``tension_ok``, ``use_disc`` (the discs carry bending),
+        ``bending`` / ``bending_cap`` per hand [N*m], ``moments`` (..., 3, 2) [N*m].
+    """
+    act_b = np.broadcast_to(active[:, None, :], dx.shape)
+    w = np.asarray(w_reduced, float)[None]
+    f_pt = -np.einsum("ncij,clj->ncli", P, w[0])
+    low = np.where(active, -f_cap, -np.inf)[:, None, None, :]       # inactive: no tensile limit
+    residual = reduced_residual(dx, dy, act_b, f_pt, w)
+    exact = (np.abs(residual) <= 1e-6 * (1.0 + np.abs(w))).all(axis=-1)
+    point_ok = at_least(f_pt, low).all(axis=-1) & exact
+    f_disc, moments = disc_allocation(dx, dy, act_b, r_disc[:, None, :], w)
+    bending = np.hypot(moments[..., 0], moments[..., 1])
+    cap = bending_capacity(f_disc, f_cap[:, None, None, :], r_disc[:, None, None, :])
+    disc_tension = at_least(f_disc, low).all(axis=-1)
+    disc_ok = disc_tension & (at_most(bending, cap) | ~active[:, None, None, :]).all(axis=-1)
+    use_disc = ~point_ok
+    return dict(f=np.where(use_disc[..., None], f_disc, f_pt), force_ok=point_ok | disc_ok,
+                tension_ok=np.where(use_disc, disc_tension, True), use_disc=use_disc,
+                bending=np.where(use_disc[..., None], bending, 0.0),
+                bending_cap=np.where(use_disc[..., None], cap, np.inf),
+                moments=np.where(use_disc[..., None, None], moments, 0.0))

@@ -35,7 +35,7 @@ Example:
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from itertools import combinations
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
@@ -45,6 +45,7 @@ from ..config import ObjectiveWeights, PlannerConfig, load_config
 from ..errors import ConfigError, LayoutError
 from ..products.loader import ModelTable, Product
 from . import allocation, scores, support_region
+from .thresholds import at_least, at_most, compare
 from .surface import Grid, StageSurface, build_stage_surface
 
 PAIRS = tuple(combinations(range(3), 2))
@@ -200,7 +201,7 @@ class Evaluator:
     def covered_domain(self, model: int) -> np.ndarray:
         """Indices into :attr:`domain_points` where a hand of ``model`` is active at stage 0
         (perimeter coverage >= cov_min)."""
-        return np.nonzero(self.stages[0].surface.cov[int(model), :-1] >= self.config.surface.cov_min)[0]
+        return np.nonzero(at_least(self.stages[0].surface.cov[int(model), :-1], self.config.surface.cov_min))[0]
 
     def sample_domain(self, rng: np.random.Generator, n: int, models: Optional[np.ndarray] = None) -> np.ndarray:
         """(n, 3, 3) layouts whose hands are drawn uniformly from G_0, or, with ``models`` (n, 3),
@@ -257,7 +258,7 @@ class Evaluator:
         g_ext = np.concatenate([surf.g_points, np.zeros((1, 3))], axis=0)
         gp = g_ext[idx]  # (N, 3, 3)
         cov = surf.cov[mdl, idx]
-        active = mapped & (cov >= cfg.surface.cov_min)
+        active = mapped & at_least(cov, cfg.surface.cov_min)
         n_act = active.sum(axis=1)
         r_suc, r_phy = m.r_suc[mdl], m.r_phy[mdl]
         f_cap = m.f_suc[mdl] / cfg.physics.alpha_sf
@@ -269,9 +270,9 @@ class Evaluator:
             dij = np.sqrt(((gp[:, i] - gp[:, j]) ** 2).sum(axis=1))
             need = r_phy[:, i] + r_phy[:, j] + cfg.geometry.d_gap_m
             gaps[:, p] = dij - need
-            collide[:, p] = active[:, i] & active[:, j] & (dij < need)
+            collide[:, p] = active[:, i] & active[:, j] & ~at_least(dij, need)
         d_edge = surf.d_edge[idx]
-        edge_ok = ~active | (d_edge >= cfg.geometry.d_edge_min_m)
+        edge_ok = ~active | at_least(d_edge, cfg.geometry.d_edge_min_m)
         enough = n_act >= (cfg.geometry.min_active_hands_stage0 if s == 0 else cfg.geometry.min_active_hands)
         geom_ok = enough & ~collide.any(axis=1) & edge_ok.all(axis=1)
 
@@ -279,21 +280,18 @@ class Evaluator:
         tang = support_region.tangent_angles(centers, r_suc, active)
         cogs = np.broadcast_to(st.cog_cases[None, :, :2], (N, len(st.cog_cases), 2))
         margin = support_region.signed_margin(cogs, centers, r_suc, active, tang)  # (N, Cc)
-        tip_ok = margin >= cfg.physics.tip_margin_min_m
+        tip_ok = at_least(margin, cfg.physics.tip_margin_min_m)
 
         d = gp[:, None, :, :2] - st.cog_cases[None, :, None, :2]  # (N, Cc, 3, 2)
         act_b = np.broadcast_to(active[:, None, :], d.shape[:-1])
         P = allocation.min_norm_pinv(d[..., 0], d[..., 1], act_b, cfg.physics.det_tol_m2)  # (N, Cc, 3, 3)
         w = st.w_red  # (Cc, L, 3)
-        # f_i = -(P w)_i per hand, each (N, Cc, L); inactive hands get an infinite tensile allowance
-        f = [-(P[:, :, i, 0, None] * w[None, :, :, 0] + P[:, :, i, 1, None] * w[None, :, :, 1]
-               + P[:, :, i, 2, None] * w[None, :, :, 2]) for i in range(3)]
-        low = np.where(active, -f_cap, -np.inf)  # (N, 3)
-        tension_ok = (f[0] >= low[:, 0, None, None]) & (f[1] >= low[:, 1, None, None]) & (f[2] >= low[:, 2, None, None])
+        alloc = allocation.contact_demands(P, d[..., 0], d[..., 1], active, r_suc, f_cap, w)
+        f, force_ok = alloc["f"], alloc["force_ok"]        # (N, Cc, L, 3), (N, Cc, L)
         mu_abs = np.abs(st.t_op)[None, :] / np.maximum(n_act, 1)[:, None]  # (N, L) per active hand
         t_lim = np.where(active, t_cap, np.inf).min(axis=1)  # (N,) weakest active hand
-        torsion_ok = mu_abs <= t_lim[:, None]  # (N, L)
-        ops_ok = tension_ok & torsion_ok[:, None, :]
+        torsion_ok = at_most(mu_abs, t_lim[:, None])  # (N, L)
+        ops_ok = force_ok & torsion_ok[:, None, :]
         case_ok = ops_ok & tip_ok[:, :, None] & geom_ok[:, None, None]
         r_stab = case_ok.mean(axis=(1, 2))
         nominal_ok = ops_ok[:, 0, :]
@@ -302,11 +300,12 @@ class Evaluator:
         act_f = active.astype(float)
         n_div = np.maximum(n_act, 1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t_util = np.maximum(np.maximum(np.maximum(-f[0][:, 0], 0.0).max(axis=1) / f_cap[:, 0] * act_f[:, 0],
-                                           np.maximum(-f[1][:, 0], 0.0).max(axis=1) / f_cap[:, 1] * act_f[:, 1]),
-                                np.maximum(-f[2][:, 0], 0.0).max(axis=1) / f_cap[:, 2] * act_f[:, 2])
+            t_util = (np.maximum(-f[:, 0], 0.0).max(axis=1) / f_cap * act_f).max(axis=1)
             q_util = np.where(n_act > 0, mu_abs.max(axis=1) / t_lim, 0.0)
-        i_force = np.clip(np.maximum(t_util, q_util), 0.0, 1.0)
+            # where the discs carry a moment: how much of their bending capacity it takes
+            b_util = np.where(alloc["bending"][:, 0] > 0, alloc["bending"][:, 0] / alloc["bending_cap"][:, 0],
+                              0.0).max(axis=(1, 2))
+        i_force = np.clip(np.maximum(np.maximum(t_util, q_util), np.nan_to_num(b_util, posinf=1.0)), 0.0, 1.0)
         red = surf.red_frac[mdl, idx]
         p_red = (red * act_f).sum(axis=1) / n_div
         mnorm = np.clip(d_edge / cfg.quality.d_norm_m, 0.0, 1.0)
@@ -322,7 +321,9 @@ class Evaluator:
 
         ob = cfg.objective
         shortfall = np.clip((cfg.physics.tip_margin_min_m - margin[:, 0]) / ob.stability_norm_m, 0.0, 1.0)
-        op_fail = 1.0 - nominal_ok.mean(axis=1)
+        # the paper's "fraction of failed operation-load cases": the operations only; the
+        # gravity-only case counts where the stage has no operation (it is then its one load)
+        op_fail = 1.0 - (nominal_ok[:, 1:].mean(axis=1) if nominal_ok.shape[1] > 1 else nominal_ok[:, 0])
         mean_margin = (mnorm * act_f).mean(axis=1)
         v = scores.violation_degree(~geom_ok, shortfall, op_fail, mean_margin, ob.violation_weights)
         v = np.where(h, 0.0, v)  # the violation degree is assigned to infeasible candidates only
@@ -330,8 +331,9 @@ class Evaluator:
                    mapped=mapped, active=active, gp=gp, geom_ok=geom_ok, mnorm=np.where(mapped, mnorm, 0.0))
         if detail:
             out.update(dict(idx=idx, dist=dist, cov=cov, collide=collide, gaps=gaps, edge_ok=edge_ok, enough=enough,
-                            margin=margin, area=area, tip_ok=tip_ok, f=np.stack(f, axis=-1), mu=(-st.t_op[None, :, None] / n_div[:, None, None]) * act_f[:, None, :] + 0.0,
-                            tension_ok=tension_ok, torsion_ok=torsion_ok, f_cap=f_cap, t_cap=t_cap, i_force=i_force,
+                            margin=margin, area=area, tip_ok=tip_ok, f=f, mu=(-st.t_op[None, :, None] / n_div[:, None, None]) * act_f[:, None, :] + 0.0,
+                            force_ok=force_ok, tension_ok=alloc["tension_ok"], bending=alloc["bending"],
+                            bending_cap=alloc["bending_cap"], moments=alloc["moments"], use_disc=alloc["use_disc"], torsion_ok=torsion_ok, f_cap=f_cap, t_cap=t_cap, i_force=i_force,
                             p_red=p_red, red=red, u_margin=u_margin, u_area=u_area, B=B, comps=comps, shortfall=shortfall,
                             op_fail=op_fail, mean_margin=mean_margin, r_suc=r_suc, r_phy=r_phy))
         return out
@@ -416,12 +418,28 @@ class Evaluator:
                                      cfg.objective.gamma_q, w)
         for s, rep in enumerate(stage_reports):
             rep.soft_feasibility = float(seq.c[0, s])
-        return LayoutReport(
+        return LayoutReport(warnings=self._height_warnings(pos[0], stage_reports[0], list(hand_ids)),
             product=self.product.name, weights=w.name, weight_triplet=(w.w_c, w.w_mean_c, w.w_worst_q),
             hands=[HandSpec(int(hid), self.models.names[mdl_a[0, i]], [float(x) for x in pos[0, i]])
                    for i, hid in enumerate(hand_ids)],
             stages=stage_reports, C=float(seq.C[0]), Q_rob=float(seq.Q_rob[0]), Q=float(seq.Q[0]), J=float(seq.J[0]),
             all_feasible=bool(all(hs)))
+
+    def _height_warnings(self, pos: np.ndarray, stage0: "StageReport", ids: List[int]) -> List[str]:
+        """A layout's z is not used (each stage's surface gives the heights); say so where it
+        differs from the stage-0 surface by more than d_map, which points at a layout written in
+        another frame or unit."""
+        d_map = self.config.surface.d_map_m
+        out = []
+        for i, hand in enumerate(stage0.hands):
+            if hand.mapped_position is None:
+                continue
+            dz = pos[i, 2] - hand.mapped_position[2]
+            if abs(dz) > d_map:
+                out.append(f"hand {ids[i]}: z = {pos[i, 2] * 1e3:.1f} mm is {abs(dz) * 1e3:.1f} mm from the stage-0 "
+                           f"surface there ({hand.mapped_position[2] * 1e3:.1f} mm; more than d_map = "
+                           f"{d_map * 1e3:.1f} mm); z is not used: the heights come from each stage's surface")
+        return out
 
     def _stage_report(self, st: StageData, r: Dict[str, np.ndarray], pos: np.ndarray, mdl: np.ndarray,
                       ids: List[int]) -> "StageReport":
@@ -443,10 +461,10 @@ class Evaluator:
                 failed.append(f"hand {hid}: no G_s candidate within d_map = {cfg.surface.d_map_m * 1e3:.1f} mm "
                               f"(nearest {near[i] * 1e3:.1f} mm away)")
             elif not r["active"][0, i]:
-                failed.append(f"hand {hid}: perimeter coverage {r['cov'][0, i]:.2f} < {cfg.surface.cov_min:.2f}")
+                failed.append(f"hand {hid}: perimeter coverage {compare(r['cov'][0, i], cfg.surface.cov_min)}")
             elif not r["edge_ok"][0, i]:
-                failed.append(f"hand {hid}: boundary margin {r['d_edge'][0, i] * 1e3:.1f} mm < "
-                              f"{cfg.geometry.d_edge_min_m * 1e3:.1f} mm")
+                failed.append(f"hand {hid}: boundary margin "
+                              f"{compare(r['d_edge'][0, i], cfg.geometry.d_edge_min_m, 1e3, 'mm')}")
         if not r["enough"][0]:
             need = cfg.geometry.min_active_hands_stage0 if st.index == 0 else cfg.geometry.min_active_hands
             failed.append(f"only {int(r['n_active'][0])} active hands (< {need})")
@@ -456,22 +474,32 @@ class Evaluator:
                               f"(Eq. collision_constraint)")
         margin = r["margin"][0]
         if not r["tip_ok"][0, 0]:
-            failed.append(f"tipping: CoG margin {margin[0] * 1e3:.1f} mm < {cfg.physics.tip_margin_min_m * 1e3:.1f} mm")
+            failed.append(f"tipping: CoG margin {compare(margin[0], cfg.physics.tip_margin_min_m, 1e3, 'mm')}")
         loads = []
         for l, name in enumerate(st.load_names):
-            ok = bool(r["tension_ok"][0, 0, l] and r["torsion_ok"][0, l])
+            ok = bool(r["force_ok"][0, 0, l] and r["torsion_ok"][0, l])
+            disc = bool(r["use_disc"][0, 0, l])
             lh = []
             for i in range(3):
-                lh.append(LoadHandReport(id=ids[i], force_n=float(r["f"][0, 0, l, i]), torsion_nm=float(r["mu"][0, l, i])))
-                if r["active"][0, i] and r["f"][0, 0, l, i] < -r["f_cap"][0, i]:
-                    failed.append(f"{name}: hand {ids[i]} tensile demand {r['f'][0, 0, l, i]:.2f} N < "
-                                  f"{-r['f_cap'][0, i]:.2f} N (-F_suc/alpha_sf)")
-                if r["active"][0, i] and abs(r["mu"][0, l, i]) > r["t_cap"][0, i]:
-                    failed.append(f"{name}: hand {ids[i]} torsion {abs(r['mu'][0, l, i]):.3f} N*m > "
-                                  f"{r['t_cap'][0, i]:.3f} N*m (T_suc)")
+                f_i, b_i, cap_b = r["f"][0, 0, l, i], r["bending"][0, 0, l, i], r["bending_cap"][0, 0, l, i]
+                lh.append(LoadHandReport(id=ids[i], force_n=float(f_i), torsion_nm=float(r["mu"][0, l, i]),
+                                         bending_nm=float(b_i)))
+                if not r["active"][0, i]:
+                    continue
+                if not at_least(f_i, -r["f_cap"][0, i]):
+                    failed.append(f"{name}: hand {ids[i]} tensile demand {compare(f_i, -r['f_cap'][0, i], 1.0, 'N')} "
+                                  "(-F_suc/alpha_sf)")
+                if disc and not at_most(b_i, cap_b):
+                    failed.append(f"{name}: hand {ids[i]} bending {compare(b_i, cap_b, 1.0, 'N*m', '>')} "
+                                  "((f + F_suc/alpha_sf) R_suc): a moment the point forces cannot balance "
+                                  "exceeds what the suction discs carry")
+                if not at_most(abs(r["mu"][0, l, i]), r["t_cap"][0, i]):
+                    failed.append(f"{name}: hand {ids[i]} torsion "
+                                  f"{compare(abs(r['mu'][0, l, i]), r['t_cap'][0, i], 1.0, 'N*m', '>')} (T_suc)")
             res = allocation.force_residual(r["gp"][0], st.cog, r["active"][0], r["f"][0, 0, l], st.wrench[0, l],
-                                            st.t_op[l])
+                                            st.t_op[l], r["moments"][0, 0, l])
             loads.append(LoadCaseReport(name=name, kind=st.load_kinds[l], feasible=ok, residual=float(res), hands=lh,
+                                        allocation="point forces + disc bending" if disc else "point forces",
                                         point_m=[float(x) for x in st.load_points[l]],
                                         force_n=[float(x) for x in st.load_forces[l]], torque_nm=float(st.t_op[l])))
         comps = {k: float(v[0]) for k, v in r["comps"].items()}
@@ -514,6 +542,7 @@ class LoadHandReport:
     id: int
     force_n: float     # f*_i (+ = pushes the object up; - = tensile, held by suction)
     torsion_nm: float  # mu*_i about +z
+    bending_nm: float = 0.0  # moment the suction disc carries where the point forces cannot
 
 
 @dataclass
@@ -523,6 +552,7 @@ class LoadCaseReport:
     feasible: bool
     residual: float
     hands: List[LoadHandReport]
+    allocation: str
     point_m: List[float]
     force_n: List[float]
     torque_nm: float
@@ -562,6 +592,7 @@ class LayoutReport:
     Q: float
     J: float
     all_feasible: bool
+    warnings: List[str] = field(default_factory=list)
 
     def to_dict(self) -> Dict[str, Any]:
         def clean(o):
