@@ -197,13 +197,14 @@ def disc_allocation(dx: np.ndarray, dy: np.ndarray, active: np.ndarray, r_disc: 
     a = reduced_matrix(np.asarray(dx, float), np.asarray(dy, float), act)         # (..., 3, n)
     r2 = np.where(act, np.asarray(r_disc, float) ** 2, 0.0)                       # (..., 3)
     s = r2.sum(axis=-1)
-    m = np.einsum("...in,...jn->...ij", a, a)
+    m = a @ np.swapaxes(a, -1, -2)
     m[..., 1, 1] += s
     m[..., 2, 2] += s
     none = ~act.any(axis=-1)
     m[none] = np.eye(3)                       # no active hand: nothing to allocate
-    y = -np.linalg.solve(m[..., None, :, :], np.asarray(w_reduced, float)[..., None])[..., 0]  # (..., L, 3)
-    f = np.einsum("...in,...li->...ln", a, y)
+    # one inverse per geometry, shared by its L load cases
+    y = -(np.asarray(w_reduced, float) @ np.linalg.inv(m))   # (..., L, 3); the inverse is symmetric
+    f = y @ a
     moments = r2[..., None, :, None] * y[..., None, 1:]
     return f, moments
 
@@ -221,7 +222,7 @@ def reduced_residual(dx: np.ndarray, dy: np.ndarray, active: np.ndarray, f: np.n
 
     dx, dy, active: (..., 3); f: (..., L, 3); w_reduced: (..., L, 3). Returns (..., L, 3)."""
     a = reduced_matrix(np.asarray(dx, float), np.asarray(dy, float), np.asarray(active, bool))
-    return np.einsum("...in,...ln->...li", a, f) + w_reduced
+    return f @ np.swapaxes(a, -1, -2) + w_reduced
 
 
 def contact_demands(P: np.ndarray, dx: np.ndarray, dy: np.ndarray, active: np.ndarray, r_disc: np.ndarray,
@@ -246,7 +247,7 @@ def contact_demands(P: np.ndarray, dx: np.ndarray, dy: np.ndarray, active: np.nd
     """
     act_b = np.broadcast_to(active[:, None, :], dx.shape)
     w = np.asarray(w_reduced, float)[None]
-    f_pt = -np.einsum("ncij,clj->ncli", P, w[0])
+    f_pt = -(w @ np.swapaxes(P, -1, -2))                          # (N, Cc, L, 3)
     low = np.where(active, -f_cap, -np.inf)[:, None, None, :]       # inactive: no tensile limit
     residual = reduced_residual(dx, dy, act_b, f_pt, w)
     exact = (np.abs(residual) <= 1e-6 * (1.0 + np.abs(w))).all(axis=-1)

@@ -283,10 +283,11 @@ class Evaluator:
         tip_ok = at_least(margin, cfg.physics.tip_margin_min_m)
 
         d = gp[:, None, :, :2] - st.cog_cases[None, :, None, :2]  # (N, Cc, 3, 2)
-        act_b = np.broadcast_to(active[:, None, :], d.shape[:-1])
-        P = allocation.min_norm_pinv(d[..., 0], d[..., 1], act_b, cfg.physics.det_tol_m2)  # (N, Cc, 3, 3)
         w = st.w_red  # (Cc, L, 3)
-        alloc = allocation.contact_demands(P, d[..., 0], d[..., 1], active, r_suc, f_cap, w)
+        # a candidate whose geometry fails is infeasible with v = 1 whatever its loads do: its
+        # contact demands are not needed outside the detailed report (they are most of the cost)
+        rows = np.arange(N) if detail else np.nonzero(geom_ok)[0]
+        alloc = self._contact_demands(rows, N, d, active, r_suc, f_cap, w)
         f, force_ok = alloc["f"], alloc["force_ok"]        # (N, Cc, L, 3), (N, Cc, L)
         mu_abs = np.abs(st.t_op)[None, :] / np.maximum(n_act, 1)[:, None]  # (N, L) per active hand
         t_lim = np.where(active, t_cap, np.inf).min(axis=1)  # (N,) weakest active hand
@@ -336,6 +337,24 @@ class Evaluator:
                             bending_cap=alloc["bending_cap"], moments=alloc["moments"], use_disc=alloc["use_disc"], torsion_ok=torsion_ok, f_cap=f_cap, t_cap=t_cap, i_force=i_force,
                             p_red=p_red, red=red, u_margin=u_margin, u_area=u_area, B=B, comps=comps, shortfall=shortfall,
                             op_fail=op_fail, mean_margin=mean_margin, r_suc=r_suc, r_phy=r_phy))
+        return out
+
+    def _contact_demands(self, rows, N, d, active, r_suc, f_cap, w) -> Dict[str, np.ndarray]:
+        """:func:`allocation.contact_demands` of the candidates ``rows`` of N; the others read as
+        not computed: no force, no load case passing."""
+        d, active = d[rows], active[rows]
+        act_b = np.broadcast_to(active[:, None, :], d.shape[:-1])
+        P = allocation.min_norm_pinv(d[..., 0], d[..., 1], act_b, self.config.physics.det_tol_m2)  # (n, Cc, 3, 3)
+        part = allocation.contact_demands(P, d[..., 0], d[..., 1], active, r_suc[rows], f_cap[rows], w)
+        if len(rows) == N:
+            return part
+        fill = dict(f=0.0, force_ok=False, tension_ok=False, use_disc=False, bending=0.0, bending_cap=np.inf,
+                    moments=0.0)
+        out = {}
+        for key, value in part.items():
+            full = np.full((N,) + value.shape[1:], fill[key], dtype=value.dtype)
+            full[rows] = value
+            out[key] = full
         return out
 
     # ------------------------------------------------------------------ batch
