@@ -11,6 +11,7 @@ from balloon_hand_io.errors import (ArmNotIdleError, HoldingInterlockError, Layo
                                     NotArmedError)
 from balloon_hand_io.interlock import Interlock
 from balloon_hand_io.watchdog import HEARTBEAT_LOST, VACUUM_LOST
+from balloon_test_helpers import hold, wait_until
 
 
 class Clock:
@@ -19,15 +20,6 @@ class Clock:
 
     def __call__(self):
         return self.t
-
-
-def _wait(pred, timeout_s=2.0):
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
 
 
 # ---------------------------------------------------------------------- the plain rules
@@ -93,13 +85,6 @@ def test_a_reboot_invalidates_the_layout_until_it_is_applied_again():
 
 
 # ---------------------------------------------------------------------- on the devices
-def _hold(rig, heights=(0.02, 0.03, 0.025)):
-    out = rig.fixture.apply_heights(dict(zip((1, 2, 3), heights)))
-    assert out.success, out.message
-    grip = rig.fixture.grip()
-    assert grip.success, grip.message
-
-
 def test_unarmed_fixture_refuses_to_move_and_counts_the_refusal(armed_rig):
     rig = armed_rig
     before = rig.sim.hand(1).target_height_m
@@ -121,7 +106,7 @@ def test_unarmed_fixture_refuses_to_move_and_counts_the_refusal(armed_rig):
 def test_stray_release_while_holding_is_refused_and_the_hands_keep_holding(armed_rig):
     rig = armed_rig
     rig.fixture.arm(True)
-    _hold(rig)
+    hold(rig)
     for valve in (Valve.RELEASE, Valve.BLOW_OFF):
         with pytest.raises(HoldingInterlockError, match="holds the object"):
             rig.fixture.set_valve(1, valve)
@@ -137,7 +122,7 @@ def test_stray_release_while_holding_is_refused_and_the_hands_keep_holding(armed
 def test_explicit_release_needs_an_idle_arm(armed_rig):
     rig = armed_rig
     rig.fixture.arm(True)
-    _hold(rig)
+    hold(rig)
     with pytest.raises(ArmNotIdleError, match="unknown/stale"):
         rig.fixture.release(release_holding=True)
     rig.fixture.set_arm_status(True)
@@ -167,11 +152,11 @@ def test_disarming_halts_a_running_move(armed_rig):
 
 
 def test_a_valve_that_fails_open_while_holding_is_vacuum_lost(rig):
-    _hold(rig)
+    hold(rig)
     debounce = rig.config.vacuum.loss_debounce_s
     t0 = time.monotonic()
     rig.sim.valve_fails_open(2)
-    assert _wait(lambda: rig.faults, 2.0)
+    assert wait_until(lambda: rig.faults, 2.0)
     took = time.monotonic() - t0
     (fault,) = rig.faults
     assert (fault.code, fault.hand_id) == (VACUUM_LOST, 2)
@@ -181,7 +166,7 @@ def test_a_valve_that_fails_open_while_holding_is_vacuum_lost(rig):
     assert rig.fixture.holding_latches()[2]                       # the latch is not cleared by a vent
     assert not rig.fixture.reset_faults()[0]                      # the cause is still there
     rig.sim.valve_fails_open(2, False)
-    assert _wait(lambda: rig.sim.hand(2).pressure_pa < -40e3, 2.0)
+    assert wait_until(lambda: rig.sim.hand(2).pressure_pa < -40e3, 2.0)
     ok, message = rig.fixture.reset_faults()
     assert ok, message
 
@@ -190,7 +175,7 @@ def test_a_module_reboot_refuses_grip_until_the_layout_is_applied_again(rig):
     assert rig.fixture.apply_heights({1: 0.02, 2: 0.03, 3: 0.025}).success
     assert rig.fixture.layout_applied
     rig.sim.power_cycle(3)
-    assert _wait(lambda: rig.faults, 2.0)
+    assert wait_until(lambda: rig.faults, 2.0)
     assert rig.faults[0].code == HEARTBEAT_LOST and "rebooted" in rig.faults[0].description
     assert not rig.fixture.layout_applied
     ok, message = rig.fixture.reset_faults()                      # re-commissions and re-homes hand 3
@@ -210,9 +195,9 @@ def test_a_module_reboot_refuses_grip_until_the_layout_is_applied_again(rig):
 def test_reset_after_a_reboot_under_a_held_object_does_not_home(rig):
     """Homing moves the module: a rebooted drive under a held product stays disabled until the
     product is released, and the reset says so."""
-    _hold(rig)
+    hold(rig)
     rig.sim.power_cycle(1)
-    assert _wait(lambda: rig.faults, 2.0)
+    assert wait_until(lambda: rig.faults, 2.0)
     ok, message = rig.fixture.reset_faults()
     assert not ok and "not homed" in message and "release" in message
     assert not rig.sim.hand(1).homed and not rig.sim.hand(1).moving
