@@ -22,12 +22,13 @@ from pathlib import Path  # noqa: E402
 import trimesh  # noqa: E402
 import yaml  # noqa: E402
 
+from cell_description.products import BUILTIN_DIR  # noqa: E402
 from cell_twin import CellTwin, HandSpec, StageSpec  # noqa: E402
 from cell_twin.experiments import DIRECTIONS, directional_load  # noqa: E402
 from cell_twin.model_builder import underside_z  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-PRODUCTS = ROOT / "src/fixture_planner_node/fixture_planner_node/products/builtin"
+PRODUCTS = BUILTIN_DIR
 
 # paper Table tab:directional_limits, mean peak |dF| (N) and |dM| (N*m): screwdriver, shaver
 PAPER = {

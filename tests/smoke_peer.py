@@ -15,16 +15,13 @@ from rclpy.action import ActionServer
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from cell_common.action_client import ActionClient
 
 from fixture_msgs.action import PlanLayout
 from fixture_msgs.msg import BalloonHand, FixtureLayout
 from fixture_msgs.srv import GetLayout
-
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from cell_description.qos import LATCHED
 
 
 def make_layout(product: str) -> FixtureLayout:

@@ -1,17 +1,18 @@
 """A layout the evaluator calls infeasible at a stage loses support in the twin during that stage,
-and the planned kind of layout does not. The twin knows nothing of the evaluator: it simulates."""
+and the planned kind of layout does not. The twin knows nothing of the evaluator: it simulates.
+The evaluator is asked through its public face, ``fixture-planner evaluate --json``."""
 import json
+import subprocess
+import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
+from cell_description.geometry import load_cell_geometry
+from cell_description.products import load_product
 from cell_twin import CellTwin, hands_from_layout
 from cell_twin.experiments import screw_press
 from cell_twin.simulated_cell import stage_specs, twin_geometry
-from fixture_planner_node.products.loader import load_product
-from fixture_planner_node.resolve import load_evaluator
-from iiwa_bridge.config import load_cell_geometry
 
 ROOT = Path(__file__).resolve().parents[1]
 # Three small SGB10 hands, spread so the geometry passes but one hand sits far from screw 1:
@@ -27,11 +28,12 @@ def product():
     return load_product("screwdriver")
 
 
-def _evaluate(layout):
-    ev = load_evaluator("screwdriver")
-    pos = np.array([h["position"] for h in layout["hands"]])
-    models = np.array([ev.models.names.index(h["model"]) for h in layout["hands"]])
-    return ev.evaluate_layout(pos, models).to_dict()
+def _evaluate(layout, tmp_path):
+    (tmp_path / "layout.json").write_text(json.dumps(layout))
+    subprocess.run([sys.executable, "-m", "fixture_planner_node.cli", "evaluate", "--product", "screwdriver",
+                    "--layout", str(tmp_path / "layout.json"), "--json", str(tmp_path / "report.json")],
+                   check=True, capture_output=True, timeout=120)
+    return json.loads((tmp_path / "report.json").read_text())
 
 
 def _press(product, layout, op_name):
@@ -41,11 +43,11 @@ def _press(product, layout, op_name):
     return screw_press(twin, op.point, force_n=18.0)
 
 
-def test_evaluator_calls_the_poor_layout_infeasible_at_stage_0_for_screw_1(product):
-    stage0 = _evaluate(POOR)["stages"][0]
+def test_evaluator_calls_the_poor_layout_infeasible_at_stage_0_for_screw_1(tmp_path):
+    stage0 = _evaluate(POOR, tmp_path)["stages"][0]
     assert not stage0["feasible"]
     assert any("screw-1 removal" in f and "tensile" in f for f in stage0["failed_checks"])
-    assert _evaluate(GOOD)["stages"][0]["feasible"]
+    assert _evaluate(GOOD, tmp_path)["stages"][0]["feasible"]
 
 
 def test_poor_layout_loses_support_in_the_twin_during_screw_1(product):

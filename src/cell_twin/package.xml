@@ -14,14 +14,15 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>cell_common</exec_depend>
   <exec_depend>cell_bag</exec_depend>
+  <exec_depend>cell_description</exec_depend>   <!-- products, hand catalogue, geometry, vocabulary -->
   <exec_depend>fixture_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <!-- the simulated cell hosts these packages' device emulators and reads their configs -->
+  <!-- the simulated cell hosts these packages' device emulators and reads their configs;
+       iiwa_bridge also for its kinematics library (the tool poses from the joint states) -->
   <exec_depend>balloon_hand_io</exec_depend>
   <exec_depend>ft_sensor_node</exec_depend>
   <exec_depend>iiwa_bridge</exec_depend>
-  <exec_depend>fixture_planner_node</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

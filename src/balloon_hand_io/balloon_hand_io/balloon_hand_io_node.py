@@ -19,11 +19,12 @@ from dataclasses import dataclass
 from typing import Optional
 
 from cell_common.params import ParameterError, check_value, declare_parameters, param, parameter_errors
+from cell_description import topics
+from cell_description.qos import LATCHED, reliable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
@@ -38,11 +39,8 @@ from .sim.virtual_fixture import VirtualFixture
 from .validation import LayoutHand, check_timeout, validate_apply_goal, validate_grip_goal, validate_hand_command
 from .watchdog import Fault
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-ARM_STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.VOLATILE)
+STATE_QOS = reliable(10)
+ARM_STATUS_QOS = reliable(10)
 _LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
 
 
@@ -67,7 +65,7 @@ class BalloonHandIoParams:
     grip_timeout_s: float = param(0.0, "longest wait for a grip; 0: the YAML file's", unit="s",
                                   ge=0.0, read_only=False)
     require_arming: bool = param(True, "motion and valve commands need fixture/arm first")
-    arm_status_topic: str = param("iiwa/operation_active", "the arm's operation status "
+    arm_status_topic: str = param(topics.IIWA_OPERATION_ACTIVE, "the arm's operation status "
                                   "(std_msgs/Bool)", non_empty=True)
     arm_status_timeout_s: float = param(0.5, "arm status older than this counts as unknown",
                                         unit="s", gt=0.0, read_only=False)
@@ -128,21 +126,21 @@ class BalloonHandIoNode(Node):
         self._announced_ready = False
 
         group = ReentrantCallbackGroup()
-        self.state_pub = self.create_publisher(FixtureState, "fixture/state", STATE_QOS)
-        self.fault_pub = self.create_publisher(FixtureFault, "fixture/fault", LATCHED)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(FixtureLayout, "fixture/layout", self._on_layout, LATCHED)
-        self.create_subscription(HandCommand, "fixture/command", self._on_command, 10, callback_group=group)
-        self.create_service(Trigger, "fixture/reset_faults", self._on_reset, callback_group=group)
-        self.create_service(SetBool, "fixture/arm", self._on_arm, callback_group=group)
+        self.state_pub = self.create_publisher(FixtureState, topics.FIXTURE_STATE, STATE_QOS)
+        self.fault_pub = self.create_publisher(FixtureFault, topics.FIXTURE_FAULT, LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.create_subscription(FixtureLayout, topics.FIXTURE_LAYOUT, self._on_layout, LATCHED)
+        self.create_subscription(HandCommand, topics.FIXTURE_COMMAND, self._on_command, 10, callback_group=group)
+        self.create_service(Trigger, topics.FIXTURE_RESET_FAULTS, self._on_reset, callback_group=group)
+        self.create_service(SetBool, topics.FIXTURE_ARM, self._on_arm, callback_group=group)
         self.create_subscription(Bool, p.arm_status_topic, lambda msg: self.fixture.set_arm_status(msg.data),
                                  ARM_STATUS_QOS, callback_group=group)
         self.apply_server = ActionServer(
-            self, ApplyLayout, "fixture/apply_layout", execute_callback=self._execute_apply,
+            self, ApplyLayout, topics.FIXTURE_APPLY_LAYOUT, execute_callback=self._execute_apply,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         self.grip_server = ActionServer(
-            self, Grip, "fixture/grip", execute_callback=self._execute_grip,
+            self, Grip, topics.FIXTURE_GRIP, execute_callback=self._execute_grip,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         timers = MutuallyExclusiveCallbackGroup()
@@ -273,14 +271,14 @@ class BalloonHandIoNode(Node):
     def _execute_apply(self, goal_handle):
         goal = goal_handle.request
         result = ApplyLayout.Result()
-        layout, source = (goal.layout, "layout") if goal.layout.hands else (self._latest_layout, "fixture/layout")
+        layout, source = (goal.layout, "layout") if goal.layout.hands else (self._latest_layout, topics.FIXTURE_LAYOUT)
         if layout is None or not layout.hands:
             try:
                 check_timeout(goal.timeout_s)
             except GoalValidationError as exc:
                 return self._invalid(goal_handle, result, exc)
             return self._finish(goal_handle, result, False, "no layout in the goal and none received on "
-                                                            "fixture/layout")
+                                                            + topics.FIXTURE_LAYOUT)
         try:
             heights, timeout_s = validate_apply_goal(
                 [LayoutHand(h.id, h.position.x, h.position.y, h.position.z) for h in layout.hands],

@@ -45,6 +45,7 @@ from typing import Callable, Optional
 
 import can
 import canopen
+from cell_description.topics import IIWA_OPERATION_ACTIVE
 
 from .canopen_devices import HeightModule, VacuumIO, Valve, open_network
 from .commands import FixtureCommands, GripOutcome, MoveOutcome
@@ -100,7 +101,7 @@ class Fixture(FixtureSupervision, FixtureCommands):
     def __init__(self, config: FixtureConfig, bus: BusConfig,
                  holding_threshold_pa: Optional[float] = None, grip_timeout_s: Optional[float] = None,
                  require_arming: bool = True, arm_status_timeout_s: float = 0.5,
-                 arm_status_source: str = "iiwa/operation_active"):
+                 arm_status_source: str = IIWA_OPERATION_ACTIVE):
         self.config = config
         self.bus = bus
         self.holding_threshold_pa = holding_threshold_pa or config.vacuum.holding_threshold_pa

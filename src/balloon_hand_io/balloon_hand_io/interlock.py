@@ -35,6 +35,8 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Optional
 
+from cell_description.topics import IIWA_OPERATION_ACTIVE
+
 from .errors import ArmNotIdleError, HoldingInterlockError, LayoutNotAppliedError, NotArmedError
 
 __all__ = ["Interlock", "ArmStatus", "InterlockSnapshot"]
@@ -78,7 +80,7 @@ class Interlock:
     """
 
     def __init__(self, require_arming: bool = True, arm_status_timeout_s: float = 0.5,
-                 arm_status_source: str = "iiwa/operation_active",
+                 arm_status_source: str = IIWA_OPERATION_ACTIVE,
                  clock: Callable[[], float] = time.monotonic):
         if arm_status_timeout_s <= 0:
             raise ValueError(f"arm_status_timeout_s must be > 0, got {arm_status_timeout_s}")

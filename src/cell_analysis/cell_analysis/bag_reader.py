@@ -28,13 +28,14 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 from cell_bag import errors as bag_errors
 from cell_bag import reader as bag_reader
+from cell_description import topics
 from mcap.records import Channel, Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from .errors import BagError, CellAnalysisWarning
 
-WRENCH_TOPIC = "/ft_sensor/wrench"
-TRIAL_TOPIC = "/cell/trial"
+WRENCH_TOPIC = topics.absolute(topics.FT_WRENCH)
+TRIAL_TOPIC = topics.absolute(topics.CELL_TRIAL)
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
 TRIAL_TYPE = "fixture_msgs/msg/TrialMarker"
 

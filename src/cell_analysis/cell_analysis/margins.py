@@ -24,16 +24,19 @@ from dataclasses import dataclass, field
 from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
+from cell_description.vocabulary import DIRECTIONS as _DIRECTIONS
+from cell_description.vocabulary import ROTATION, ROTATIONAL as _ROTATIONAL, TRANSLATION
+from cell_description.vocabulary import TRANSLATIONAL as _TRANSLATIONAL, motion_kind
 
 from .errors import CellAnalysisError
 from .trials import COLUMNS, ProcessingConfig, TrialResult
 
-#: The paper's translational directions.
-TRANSLATIONAL: Tuple[str, ...] = ("x-p", "x-n", "y-p", "y-n", "z-p")
-#: The paper's rotational directions.
-ROTATIONAL: Tuple[str, ...] = ("a-p", "a-n", "b-p", "b-n", "c-p", "c-n")
+#: The paper's translational directions (the one table: :mod:`cell_description.vocabulary`).
+TRANSLATIONAL: Tuple[str, ...] = _TRANSLATIONAL
+#: The paper's rotational directions (a, b, c about z, y, x: KUKA A, B, C).
+ROTATIONAL: Tuple[str, ...] = _ROTATIONAL
 #: All 11, in table order.
-DIRECTIONS: Tuple[str, ...] = TRANSLATIONAL + ROTATIONAL
+DIRECTIONS: Tuple[str, ...] = _DIRECTIONS
 #: The paper's operations, in table order.
 OPERATIONS: Tuple[str, ...] = ("removal", "tightening", "dis-1", "dis-2", "dis-3")
 
@@ -45,12 +48,7 @@ def direction_group(name: str) -> Optional[str]:
         >>> direction_group("z-p"), direction_group("c-n"), direction_group("tilt")
         ('translational', 'rotational', None)
     """
-    axis = name.split("-", 1)[0].strip().lower()
-    if axis in ("x", "y", "z"):
-        return "translational"
-    if axis in ("a", "b", "c"):
-        return "rotational"
-    return None
+    return {TRANSLATION: "translational", ROTATION: "rotational"}.get(motion_kind(name))
 
 
 def ordered(names: Iterable[str], canonical: Sequence[str]) -> List[str]:

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
+from cell_description.vocabulary import TRIAL_KINDS
 
 from cell_bag.peaks import COLUMNS, extract_peaks, moving_average, responses
 
@@ -41,7 +42,7 @@ __all__ = ["COLUMNS", "UNITS", "KINDS", "ProcessingConfig", "TrialSpec", "TrialR
 #: Units of :data:`COLUMNS`.
 UNITS: Dict[str, str] = {c: ("N" if c.startswith("F") else "N·m") for c in COLUMNS}
 #: Marker kinds.
-KINDS: Tuple[str, ...] = ("operation", "directional")
+KINDS: Tuple[str, ...] = TRIAL_KINDS
 
 
 class TrialSkipped(CellAnalysisError):

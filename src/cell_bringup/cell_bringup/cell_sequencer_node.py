@@ -22,24 +22,24 @@ from builtin_interfaces.msg import Time
 from cell_common.futures import PROGRESS_S, wait_for_future
 from cell_common.action_client import ActionClient
 from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
+from cell_description import topics
+from cell_description.products import load_product
+from cell_description.qos import LATCHED, reliable
+from cell_description.vocabulary import TRIAL_DIRECTIONAL
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool, String
 
 from fixture_msgs.action import Grip, RunOperation
 from std_srvs.srv import Trigger
 from fixture_msgs.msg import StageRequest, StageStatus, TrialMarker
 from fixture_msgs.srv import Reposition
-from fixture_planner_node.products.loader import load_product
 
 from .protocol import ProtocolConfig, stage_trials
 from .stage_request import same_stamp
 from .stage_runner import DEFAULT_ACTIVE_PHASES, OperationOutcome, StageRunner, directional_outcome
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = reliable(100)
 
 
 _PROTOCOL = ProtocolConfig()
@@ -107,23 +107,21 @@ class CellSequencerNode(Node):
         self.regrip = p.regrip_after_reposition
 
         group = ReentrantCallbackGroup()
-        self.trial_pub = self.create_publisher(TrialMarker, "cell/trial", RELIABLE)
-        self.status_pub = self.create_publisher(StageStatus, "cell/stage_status", LATCHED)
-        self.arm = ActionClient(self, RunOperation, "iiwa/run_operation", callback_group=group)
-        self.reposition_client = self.create_client(Reposition, "cell/reposition", callback_group=group)
-        self.grip = ActionClient(self, Grip, "fixture/grip", callback_group=group)
-        self.reset_faults = self.create_client(Trigger, "fixture/reset_faults", callback_group=group)
+        self.trial_pub = self.create_publisher(TrialMarker, topics.CELL_TRIAL, RELIABLE)
+        self.status_pub = self.create_publisher(StageStatus, topics.CELL_STAGE_STATUS, LATCHED)
+        self.arm = ActionClient(self, RunOperation, topics.IIWA_RUN_OPERATION, callback_group=group)
+        self.reposition_client = self.create_client(Reposition, topics.CELL_REPOSITION, callback_group=group)
+        self.grip = ActionClient(self, Grip, topics.FIXTURE_GRIP, callback_group=group)
+        self.reset_faults = self.create_client(Trigger, topics.FIXTURE_RESET_FAULTS, callback_group=group)
         lease_rate = p.lease_rate_hz
-        self.lease_pub = self.create_publisher(String, "iiwa/operation_lease",
-                                               QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        self.lease_pub = self.create_publisher(String, topics.IIWA_OPERATION_LEASE, reliable(1))
         # always, not only while a goal is out: the bridge leases a goal only to a client whose
         # lease it already hears; its own group, so the lease goes out while other callbacks wait
         self.create_timer(1.0 / lease_rate, self._renew_lease, callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_subscription(StageRequest, "cell/stage", self.on_stage, RELIABLE, callback_group=group)
+        self.create_subscription(StageRequest, topics.CELL_STAGE, self.on_stage, RELIABLE, callback_group=group)
         self.bridge_timeout_s = p.bridge_timeout_s
         self._bridge_heard_s = time.monotonic()
-        self.create_subscription(Bool, "iiwa/operation_active", self._on_bridge_status,
-                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
+        self.create_subscription(Bool, topics.IIWA_OPERATION_ACTIVE, self._on_bridge_status, reliable(1),
                                  callback_group=MutuallyExclusiveCallbackGroup())
         self.runner = StageRunner(self, active_phases=p.active_phases, stationary_s=p.stationary_s)
         self._stage = 0
@@ -133,7 +131,7 @@ class CellSequencerNode(Node):
         self._stage_active = False                     # from acceptance to the final status
         self.get_logger().info(
             f"cell_sequencer: product={self.product.name} ({self.product.n_stages} stages), "
-            f"protocol={self.protocol}, waiting for StageRequest on {self.resolve_topic_name('cell/stage')}")
+            f"protocol={self.protocol}, waiting for StageRequest on {self.resolve_topic_name(topics.CELL_STAGE)}")
 
     # --- StageRequest -> worker thread -------------------------------------------------------
     def on_stage(self, msg: StageRequest) -> None:
@@ -245,7 +243,7 @@ class CellSequencerNode(Node):
         if response is None:
             return OperationOutcome(False, lost)
         result = response.result
-        if trial.kind == "directional":
+        if trial.kind == TRIAL_DIRECTIONAL:
             return directional_outcome(bool(result.success), result.failure_reason)
         return OperationOutcome(bool(result.success), result.failure_reason)
 

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 from cell_common.futures import wait_for_future
+from cell_description import topics
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -49,10 +50,10 @@ class CellClient:
     def __init__(self):
         import rclpy
         from cell_common.action_client import ActionClient
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import String
 
         from cell_common.executor import CellExecutor
+        from cell_description.qos import LATCHED
         from std_srvs.srv import SetBool, Trigger
         from fixture_msgs.action import ApplyLayout, Grip
         from fixture_msgs.msg import FixtureFault, FixtureLayout
@@ -62,21 +63,20 @@ class CellClient:
         self.rclpy = rclpy
         rclpy.init()
         self.node = rclpy.create_node("cell_demo")
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = LATCHED
         self.layout = None
         self.status = None
         self.support_log: list[dict] = []
         self._cond = threading.Condition()
-        self.node.create_subscription(FixtureLayout, "fixture/layout", self._on_layout, latched)
+        self.node.create_subscription(FixtureLayout, topics.FIXTURE_LAYOUT, self._on_layout, latched)
         self.stages = StageRequester(self.node, on_status=self._on_status)
-        self.node.create_subscription(String, "cell_twin/support", self._on_support, latched)
+        self.node.create_subscription(String, topics.TWIN_SUPPORT, self._on_support, latched)
         self.fault = None
-        self.node.create_subscription(FixtureFault, "fixture/fault", self._on_fault, latched)
-        self.reset_faults = self.node.create_client(Trigger, "fixture/reset_faults")
-        self.arm_fixture_client = self.node.create_client(SetBool, "fixture/arm")
-        self.apply = ActionClient(self.node, ApplyLayout, "fixture/apply_layout")
-        self.grip = ActionClient(self.node, Grip, "fixture/grip")
+        self.node.create_subscription(FixtureFault, topics.FIXTURE_FAULT, self._on_fault, latched)
+        self.reset_faults = self.node.create_client(Trigger, topics.FIXTURE_RESET_FAULTS)
+        self.arm_fixture_client = self.node.create_client(SetBool, topics.FIXTURE_ARM)
+        self.apply = ActionClient(self.node, ApplyLayout, topics.FIXTURE_APPLY_LAYOUT)
+        self.grip = ActionClient(self.node, Grip, topics.FIXTURE_GRIP)
         self.ApplyLayout, self.Grip, self.Trigger = ApplyLayout, Grip, Trigger
         self.SetBool = SetBool
         self.executor = CellExecutor()
@@ -136,7 +136,7 @@ class CellClient:
             if self.reset_faults.wait_for_service(timeout_sec=5.0):
                 try:
                     reply = wait_for_future(self.reset_faults.call_async(self.Trigger.Request()),
-                                            10.0, "fixture/reset_faults")
+                                            10.0, topics.FIXTURE_RESET_FAULTS)
                     if not reply.success:
                         log(f"reset refused: {reply.message}")
                 except TimeoutError as exc:
@@ -162,21 +162,21 @@ class CellClient:
         """Arm the fixture: its modules move and its valves vent only while armed (the operator's
         step before the layout goes on)."""
         if not self.arm_fixture_client.wait_for_service(timeout_sec=timeout_s):
-            raise TimeoutError(f"no fixture/arm service within {timeout_s:.0f} s")
+            raise TimeoutError(f"no {topics.FIXTURE_ARM} service within {timeout_s:.0f} s")
         reply = wait_for_future(self.arm_fixture_client.call_async(self.SetBool.Request(data=True)),
-                                timeout_s, "fixture/arm")
+                                timeout_s, topics.FIXTURE_ARM)
         if not reply.success:
             raise RuntimeError(f"arming the fixture refused: {reply.message}")
 
     def apply_layout(self, timeout_s=60.0):
         result = self._result(self.apply, self.ApplyLayout.Goal(layout=self.layout), timeout_s,
-                              "fixture/apply_layout")
+                              topics.FIXTURE_APPLY_LAYOUT)
         if not result.success:
             raise RuntimeError(f"apply layout failed: {result.message}")
         return result
 
     def grip_all(self, timeout_s=30.0):
-        result = self._result(self.grip, self.Grip.Goal(grip=True), timeout_s, "fixture/grip")
+        result = self._result(self.grip, self.Grip.Goal(grip=True), timeout_s, topics.FIXTURE_GRIP)
         if not result.success:
             raise RuntimeError(f"grip failed: {result.message}")
         return result
@@ -184,7 +184,7 @@ class CellClient:
     def release_holding(self, timeout_s=30.0) -> str:
         """The explicit release of a held product (the fixture armed, the arm idle)."""
         result = self._result(self.grip, self.Grip.Goal(grip=False, release_holding=True), timeout_s,
-                              "fixture/grip release")
+                              f"{topics.FIXTURE_GRIP} release")
         if not result.success:
             raise RuntimeError(f"release refused: {result.message}")
         return result.message
@@ -305,7 +305,7 @@ def _run(argv=None) -> int:
 
     from cell_analysis import analyse_bags, render_report
     from cell_analysis.plots import write_plots
-    from fixture_planner_node.products.loader import load_product
+    from cell_description.products import load_product
 
     from .bringup import CellBringup
 

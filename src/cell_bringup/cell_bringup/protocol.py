@@ -14,20 +14,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from cell_description.vocabulary import (ARM_COMPONENT_REMOVAL, ARM_DIRECTIONAL, ARM_KIND, COMPONENT_REMOVAL,
+                                         DIRECTIONAL_TESTS, SCREW_MARKER, SCREW_REMOVAL, SCREW_TIGHTENING,
+                                         TRIAL_DIRECTIONAL, TRIAL_OPERATION)
 
-# Commanded end-effector motions of the directional-load tests (Fig. fig:exp33): translations
-# x, y both ways and z up only (z-n would only compress the modules); rotations a, b, c about the
-# tool's x, y, z axes, both ways.
-DIRECTIONS: dict[str, tuple[float, float, float]] = {
-    "x-p": (1, 0, 0), "x-n": (-1, 0, 0), "y-p": (0, 1, 0), "y-n": (0, -1, 0), "z-p": (0, 0, 1),
-    "a-p": (1, 0, 0), "a-n": (-1, 0, 0), "b-p": (0, 1, 0), "b-n": (0, -1, 0),
-    "c-p": (0, 0, 1), "c-n": (0, 0, -1),
-}
-TRANSLATIONAL = ("x-p", "x-n", "y-p", "y-n", "z-p")
-
-_OPERATION_KIND = {"screw_removal": "screw_removal", "screw_tightening": "tightening",
-                   "component_removal": "component_removal"}
-_SCREW_MARKER = {"screw_removal": "removal", "screw_tightening": "tightening"}
+# The commanded motion of each directional-load test (Fig. fig:exp33), from the one table of
+# cell_description.vocabulary: the unit vector of a translation, or the axis of a rotation (a, b, c
+# about the object z, y, x: KUKA A, B, C), object frame. It goes out as RunOperation.direction.
+DIRECTIONS: dict[str, tuple[float, float, float]] = {t.name: t.unit for t in DIRECTIONAL_TESTS}
 
 
 @dataclass(frozen=True)
@@ -61,7 +55,7 @@ class ProtocolConfig:
 class Trial:
     """One trial: what the arm does, and how it is marked on /cell/trial."""
 
-    kind: str                 # TrialMarker.kind: "operation" or "directional"
+    kind: str                 # TrialMarker.kind: TRIAL_OPERATION or TRIAL_DIRECTIONAL
     name: str                 # TrialMarker.name
     trial: int                # TrialMarker.trial
     operation: str            # RunOperation.kind
@@ -73,41 +67,41 @@ class Trial:
 
 
 def stage_trials(product, stage: int, config: ProtocolConfig = ProtocolConfig()) -> list[Trial]:
-    """The ordered trials of ``stage`` of a loaded product (fixture_planner_node Product)."""
+    """The ordered trials of ``stage`` of a loaded product (cell_description Product)."""
     if not 0 <= stage < product.n_stages:
         raise ValueError(f"{product.name}: stage {stage} does not exist "
                          f"(stages 0..{product.n_stages - 1})")
     trials: list[Trial] = []
-    screw_count = {"screw_removal": 0, "screw_tightening": 0}
+    screw_count = {SCREW_REMOVAL: 0, SCREW_TIGHTENING: 0}
     ops = product.stages[stage].operations
     for op in ops:
-        if op.kind in _SCREW_MARKER:
+        if op.kind in SCREW_MARKER:
             index = screw_count[op.kind]
             screw_count[op.kind] += 1
             if config.screw_locations is not None and index >= config.screw_locations:
                 continue
             force = float(np.linalg.norm(op.force))
-            trials.append(Trial("operation", _SCREW_MARKER[op.kind], index, _OPERATION_KIND[op.kind],
+            trials.append(Trial(TRIAL_OPERATION, SCREW_MARKER[op.kind], index, ARM_KIND[op.kind],
                                 np.asarray(op.point, float), np.array([0.0, 0.0, -1.0]),
                                 # a magnitude: the thread's sense is the tool's business
                                 force=force, torque=abs(float(op.torque))))
     # screw removal of all locations first, then tightening, as in the paper's two panels
-    trials.sort(key=lambda t: (t.name != "removal", t.trial))
+    trials.sort(key=lambda t: (t.name != SCREW_MARKER[SCREW_REMOVAL], t.trial))
     for op in ops:
-        if op.kind == "component_removal":
+        if op.kind == COMPONENT_REMOVAL:
             pull = np.asarray(op.force, float)
             unit = pull / np.linalg.norm(pull) if np.linalg.norm(pull) > 0 else np.array([0, 0, 1.0])
             for k in range(config.component_trials):
                 # force 0: the arm's own pull-force limit; the table's peak is the expected load,
                 # not a limit (a part held a little harder than the mean must still come off)
-                trials.append(Trial("operation", op.name, k, "component_removal",
+                trials.append(Trial(TRIAL_OPERATION, op.name, k, ARM_COMPONENT_REMOVAL,
                                     np.asarray(op.point, float), unit,
                                     force=0.0, torque=float(op.torque), reposition=True))
     if stage == config.directional_stage:
         grip = _directional_grip_point(product, stage)
         for name in config.directions:
             for k in range(config.directional_trials):
-                trials.append(Trial("directional", name, k, "directional", grip,
+                trials.append(Trial(TRIAL_DIRECTIONAL, name, k, ARM_DIRECTIONAL, grip,
                                     np.asarray(DIRECTIONS[name], float), reposition=True))
     return trials
 

@@ -13,16 +13,16 @@ from __future__ import annotations
 import threading
 import time
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from cell_description import topics
+from cell_description.qos import latched, reliable
 
 from fixture_msgs.msg import StageRequest, StageStatus
 
-STAGE_TOPIC = "cell/stage"
-STATUS_TOPIC = "cell/stage_status"
-REQUEST_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STAGE_TOPIC = topics.CELL_STAGE
+STATUS_TOPIC = topics.CELL_STAGE_STATUS
+REQUEST_QOS = reliable(10)
 #: deeper than the publisher's 1: `accepted` and the first `running` follow each other closely
-STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATUS_QOS = latched(10)
 
 
 class StageRejected(RuntimeError):

@@ -4,7 +4,8 @@ from collections import Counter
 import pytest
 
 from cell_bringup.protocol import DIRECTIONS, ProtocolConfig, stage_trials
-from fixture_planner_node.products.loader import load_product
+from cell_description.products import load_product
+from cell_description.vocabulary import directional_test
 
 
 @pytest.fixture(scope="module")
@@ -51,3 +52,11 @@ def test_bad_stage_and_bad_config_are_named(screwdriver):
         stage_trials(screwdriver, 9)
     with pytest.raises(ValueError, match="unknown directions"):
         ProtocolConfig(directions=("z-n",))
+
+
+def test_directional_trials_send_the_direction_their_name_says(screwdriver):
+    # RunOperation.direction is the table's: a translation's direction, a rotation's axis
+    # (a-p about +z, c-n about -x: KUKA A, B, C), object frame
+    sent = {t.name: tuple(t.direction) for t in stage_trials(screwdriver, 0) if t.kind == "directional"}
+    assert sent["a-p"] == (0.0, 0.0, 1.0) and sent["c-n"] == (-1.0, 0.0, 0.0) and sent["b-p"] == (0.0, 1.0, 0.0)
+    assert all(sent[name] == directional_test(name).unit for name in sent)

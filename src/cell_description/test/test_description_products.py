@@ -1,17 +1,16 @@
-"""Built-in products and every bad-input path of the product loader."""
+"""Built-in products and every bad-input path of the product loader (no planner involved)."""
 import json
 import shutil
-from pathlib import Path
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 import yaml
 
-from fixture_planner_node.errors import ProductError
-from fixture_planner_node.resolve import load_evaluator
-from fixture_planner_node.products import BUILTIN_DIR, builtin_products, load_product
-
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+from cell_description.errors import CellDescriptionError, ProductError
+from cell_description.hands import hand_catalogue
+from cell_description.products import BUILTIN_DIR, builtin_products, load_product
 # Table tab:operational_wrenches, peak |F_x|, |F_y|, |F_z| and |M_z| of dis-1..dis-3
 WRENCH = {"screwdriver": [(1.17, 1.71, 7.42, 0.30), (1.39, 3.34, 13.44, 0.06), (3.47, 2.17, 3.13, 0.31)],
           "shaver": [(3.34, 3.76, 9.11, 0.31), (1.81, 1.72, 12.44, 0.15), (2.49, 1.67, 7.60, 0.16)]}
@@ -54,30 +53,6 @@ def test_screwdriver_screw_operations():
     lo = p.stages[0].vertices.min(0)
     hi = p.stages[0].vertices.max(0)
     assert np.linalg.norm(c[:2] - (lo[:2] + hi[:2]) / 2) > 0.01
-
-
-def test_candidate_regions_change_as_in_fig_rgo():
-    sd = load_evaluator("screwdriver")
-    cls = [st.surface.classes for st in sd.stages]
-    assert np.array_equal(cls[0], cls[1]) and np.array_equal(cls[2], cls[3])
-    assert not np.array_equal(cls[1], cls[2])
-    assert sd.stages[2].surface.n_good < sd.stages[1].surface.n_good  # the motor cradle left a hole
-    sh = load_evaluator("shaver")
-    assert all(np.array_equal(sh.stages[0].surface.classes, st.surface.classes) for st in sh.stages)
-
-
-@pytest.mark.parametrize("name", ["screwdriver", "shaver"])
-def test_later_stages_cut_the_stage0_feasible_set_but_feasible_layouts_exist(name):
-    ev = load_evaluator(name)
-    rng = np.random.default_rng(0)
-    pos = ev.sample_domain(rng, 4000)
-    mdl = np.full((4000, 3), 2 if name == "screwdriver" else 1)
-    res = ev.evaluate_batch(pos, mdl)
-    assert res.feasible[:, 0].sum() > res.all_feasible.sum()
-    lay = json.loads((EXAMPLES / f"{name}_layout.json").read_text())
-    models = [h["model"] for h in lay["hands"]]
-    rep = ev.evaluate_layout(np.array([h["position"] for h in lay["hands"]]), models)
-    assert rep.all_feasible and rep.J > 0.9
 
 
 # ------------------------------------------------------------------ bad input
@@ -142,16 +117,44 @@ def test_invalid_yaml_and_not_a_mapping(good):
     (lambda d: d["stages"][0]["operations"][0].update(type="drill"), ["stages.0.operations.0", "drill"]),
     (lambda d: d["stages"][0]["operations"][0].pop("grip_point_m"), ["stages.0.operations.0", "grip_point_m"]),
     (lambda d: d["stages"][0]["operations"][0].update(force_n=[0, 0, "up"]), ["operations.0", "force_n", "up"]),
-    (lambda d: d["models"][0].update(r_phy_m=0.001), ["models.0", "r_phy_m", "0.001"]),
-    (lambda d: d["models"][1].update(f_suc_n=0), ["models.1.f_suc_n", "0"]),
-    (lambda d: d["models"].append(dict(d["models"][0])), ["models", "SGB10", "used twice"]),
-    (lambda d: d.update(evaluator={"physics": {"alpha_sf": -1}}), ["evaluator", "physics.alpha_sf", "-1"]),
-    (lambda d: d.update(evaluator={"physics": {"alfa_sf": 2}}), ["evaluator", "physics.alfa_sf"]),
-    (lambda d: d.update(evaluator={"objective": {"default_weights": "J99"}}), ["evaluator", "J99"]),
+    (lambda d: _rows(d)[0].update(r_phy_m=0.001), ["models.0", "r_phy_m", "0.001"]),
+    (lambda d: _rows(d)[1].update(f_suc_n=0), ["models.1.f_suc_n", "0"]),
+    (lambda d: _rows(d).append(dict(d["models"][0])), ["models", "SGB10", "used twice"]),
+    (lambda d: d.update(models=["SGB20", "SGB50"]), ["models", "SGB50", "hand catalogue"]),
+    (lambda d: d.update(models=[]), ["models", "at least 1"]),
 ])
 def test_schema_errors_name_file_field_and_value(good, edit, needles):
     f = _edit(good, edit)
     _expect(good, str(f), *needles)
+
+
+def _rows(data):
+    """The product's own model rows (a user folder written before the catalogue existed)."""
+    data.setdefault("models", hand_catalogue().rows())
+    return data["models"]
+
+
+def test_models_come_from_the_catalogue_by_default_by_name_or_as_own_rows(good):
+    catalogue = hand_catalogue()
+    assert "models" not in yaml.safe_load((good / "product.yaml").read_text())   # built-ins refer to it
+    assert load_product(good).models.names == catalogue.names
+    _edit(good, lambda d: d.update(models=["SGB30", "SGB10"]))                  # a subset, by name
+    m = load_product(good).models
+    assert m.names == ("SGB30", "SGB10") and m.f_suc.tolist() == [57.0, 7.5]
+    own = {"name": "SGB30", "r_suc_m": 0.015, "r_phy_m": 0.033, "f_suc_n": 50.0, "t_suc_nm": 0.17}
+    _edit(good, lambda d: d.update(models=["SGB10", own, {**own, "name": "XL60", "r_phy_m": 0.05}]))
+    m = load_product(good).models                                               # overridden and added rows
+    assert m.names == ("SGB10", "SGB30", "XL60") and m.f_suc.tolist() == [7.5, 50.0, 50.0]
+
+
+def test_the_evaluator_section_is_kept_as_written_for_the_planner(good):
+    # the planner checks it (fixture_planner_node test_planner_products); the description keeps it
+    _edit(good, lambda d: d.update(evaluator={"physics": {"alpha_sf": 0.5}}))
+    assert load_product(good).evaluator_overrides == {"physics": {"alpha_sf": 0.5}}
+
+
+def test_errors_are_the_descriptions_own():
+    assert issubclass(ProductError, CellDescriptionError)
 
 
 def test_mesh_missing_unreadable_empty_or_not_in_metres(good):
@@ -168,16 +171,6 @@ def test_mesh_missing_unreadable_empty_or_not_in_metres(good):
     m.apply_scale(1000.0)
     m.export(good / "meshes" / "stage2_battery_removed.stl")
     _expect(good, str(f), "stages.2.mesh", "metres")
-
-
-def test_mesh_without_a_downward_surface_fails_at_evaluation(tmp_path, make_product):
-    import trimesh
-
-    # a single upward-facing triangle: nothing supports it from below
-    tri = trimesh.Trimesh(vertices=[[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], faces=[[0, 1, 2]])
-    folder = make_product([{"mesh": tri}])
-    with pytest.raises(ProductError, match="downward-facing"):
-        load_evaluator(folder)
 
 
 def test_json_product_file_binary_file_and_non_finite_mesh(good):
@@ -197,7 +190,7 @@ def test_json_product_file_binary_file_and_non_finite_mesh(good):
 
 
 def test_generator_reproduces_the_committed_builtin_files(tmp_path):
-    from fixture_planner_node.products.generate_meshes import main as generate
+    from cell_description.products.generate_meshes import main as generate
 
     assert generate(["--out", str(tmp_path)]) == 0
     for name in ("screwdriver", "shaver"):
@@ -206,3 +199,12 @@ def test_generator_reproduces_the_committed_builtin_files(tmp_path):
         assert committed == fresh
         for rel in committed:
             assert (tmp_path / name / rel).read_bytes() == (BUILTIN_DIR / name / rel).read_bytes(), rel
+
+
+def test_the_description_loads_without_the_planner_ros_or_torch():
+    code = ("import sys; from cell_description.products import load_product; "
+            "from cell_description import geometry, hands, topics, vocabulary; load_product('shaver'); "
+            "print(sorted(m for m in ('torch', 'rclpy', 'fixture_planner_node', 'iiwa_bridge', 'pinocchio') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "[]"

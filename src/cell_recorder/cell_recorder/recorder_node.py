@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
+from cell_description import topics
 from rclpy.node import Node
 
 from cell_bag.errors import CellBagError
@@ -40,8 +41,9 @@ from cell_bag.writer import BagWriter
 from cell_recorder.errors import ConfigError
 from cell_recorder.ros_types import message_class, qos_spec, subscription_qos
 
-DEFAULT_TOPICS = ["ft_sensor/wrench", "cell/trial", "cell/stage", "cell/stage_status",
-                  "fixture/layout", "fixture/state", "fixture/fault", "joint_states", "/diagnostics"]
+DEFAULT_TOPICS = [topics.FT_WRENCH, topics.CELL_TRIAL, topics.CELL_STAGE, topics.CELL_STAGE_STATUS,
+                  topics.FIXTURE_LAYOUT, topics.FIXTURE_STATE, topics.FIXTURE_FAULT, topics.JOINT_STATES,
+                  topics.DIAGNOSTICS]
 
 
 def _plain_name(name: str) -> Optional[str]:

@@ -26,9 +26,10 @@ from dataclasses import dataclass
 from typing import List
 
 from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
+from cell_description import topics
+from cell_description.qos import LATCHED
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -37,8 +38,6 @@ from fixture_msgs.srv import Reposition
 
 from .errors import CellTwinError
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 JOINT_NAMES = [f"iiwa_A{i}" for i in range(1, 8)]
 #: largest placement-error standard deviations a Reposition request may ask for: beyond these the
 #: object would not be on the hands at all (suction radii are 5..20 mm)
@@ -57,7 +56,7 @@ class CellTwinParams:
     product: str = param("screwdriver", "the product: a built-in name or a product folder", non_empty=True)
     stage: int = param(0, "the stage the object starts in", ge=0)
     layout_file: str = param("", "layout JSON placed at start; empty: wait for fixture/layout")
-    cell_geometry_file: str = param("", "cell geometry YAML; empty: iiwa_bridge's config/cell_geometry.yaml")
+    cell_geometry_file: str = param("", "cell geometry YAML; empty: cell_description's config/cell_geometry.yaml")
     dynpick_link: str = param("/tmp/cell_twin/dynpick", "path of the DynPick emulator's pty link", non_empty=True)
     hande_link: str = param("/tmp/cell_twin/hande", "path of the Hand-E emulator's pty link", non_empty=True)
     screwdriver_port: int = param(41414, "XML-RPC port of the screwdriver (127.0.0.1)", ge=1, le=65535)
@@ -105,11 +104,10 @@ class CellTwinNode(Node):
 
         from balloon_hand_io.config import load_config
         from balloon_hand_io.errors import BalloonHandIoError
-        from fixture_planner_node.errors import FixturePlannerError
-        from fixture_planner_node.products.loader import load_product
-        from iiwa_bridge.config import load_cell_geometry
-        from iiwa_bridge.errors import IiwaBridgeError
-        from iiwa_bridge.kinematics import IiwaKinematics
+        from cell_description.errors import CellDescriptionError
+        from cell_description.geometry import load_cell_geometry
+        from cell_description.products import load_product
+        from iiwa_bridge.kinematics import IiwaKinematics     # the arm's kinematics library (not data)
 
         from .simulated_cell import SimulatedCell, SimulatedCellConfig
 
@@ -117,8 +115,7 @@ class CellTwinNode(Node):
             """``load()``, its library's error turned into one line naming the parameter."""
             try:
                 return load()
-            except (FixturePlannerError, BalloonHandIoError, IiwaBridgeError, CellTwinError, OSError,
-                    ValueError) as exc:
+            except (CellDescriptionError, BalloonHandIoError, CellTwinError, OSError, ValueError) as exc:
                 raise TwinConfigError(name, getattr(p, name), str(exc)) from None
 
         product = loaded("product", lambda: load_product(p.product))
@@ -151,11 +148,11 @@ class CellTwinNode(Node):
             kinematics_factory=lambda: IiwaKinematics(tool_offsets=geometry.tool_offsets())).start()
 
         group = ReentrantCallbackGroup()
-        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10)
-        self.create_subscription(FixtureLayout, "fixture/layout", self.on_layout, LATCHED,
+        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_states, 10)
+        self.create_subscription(FixtureLayout, topics.FIXTURE_LAYOUT, self.on_layout, LATCHED,
                                  callback_group=group)
-        self.create_service(Reposition, "cell/reposition", self.on_reposition, callback_group=group)
-        self.support_pub = self.create_publisher(String, "cell_twin/support", LATCHED)
+        self.create_service(Reposition, topics.CELL_REPOSITION, self.on_reposition, callback_group=group)
+        self.support_pub = self.create_publisher(String, topics.TWIN_SUPPORT, LATCHED)
         self.create_timer(1.0 / rate, self.publish_support)
         self._lost = None
         if layout is not None:

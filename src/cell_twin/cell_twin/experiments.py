@@ -21,18 +21,17 @@ from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 from cell_bag.peaks import COLUMNS, SMOOTHING_S, extract_peaks
+from cell_description.vocabulary import DIRECTIONAL_TESTS, TRANSLATION
 
 from .errors import TwinSpecError, TwinStateError
 from .model_builder import topside_z
 from .spec import _vec
 from .twin import CellTwin, SupportState, TwinEvent, _quat_of, _rot_of
 
-#: direction -> (kind, world axis index, sign); rotations a/b/c are about z/y/x
+#: direction -> (kind "t" | "r", world axis index, sign), from the one table of
+#: :mod:`cell_description.vocabulary`: rotations a/b/c are about z/y/x (KUKA A, B, C)
 DIRECTIONS: Dict[str, Tuple[str, int, int]] = {
-    "x-p": ("t", 0, 1), "x-n": ("t", 0, -1), "y-p": ("t", 1, 1), "y-n": ("t", 1, -1), "z-p": ("t", 2, 1),
-    "a-p": ("r", 2, 1), "a-n": ("r", 2, -1), "b-p": ("r", 1, 1), "b-n": ("r", 1, -1),
-    "c-p": ("r", 0, 1), "c-n": ("r", 0, -1),
-}
+    t.name: ("t" if t.kind == TRANSLATION else "r", t.axis_index, t.sign) for t in DIRECTIONAL_TESTS}
 
 #: the peak columns, N and N*m (:data:`cell_bag.peaks.COLUMNS`)
 PEAK_KEYS = COLUMNS

@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
 import numpy as np
+from cell_description.vocabulary import COMPONENT_REMOVAL, SCREW_REMOVAL, SCREW_TIGHTENING
 
 from .errors import TwinStateError
 from .spec import CellGeometry, RemovableComponent, StageSpec, TwinConfig, hands_from_layout
@@ -57,7 +58,7 @@ class SimulatedCellConfig:
 
 
 def stage_specs(product) -> list[StageSpec]:
-    """Twin stages from a loaded planner product: stage s carries the component its removal
+    """Twin stages from a loaded product (:class:`cell_description.products.Product`): stage s carries the component its removal
     operation takes away (mass and CoG from stages s and s+1; attach strength = the operation's
     measured peak force, paper Table tab:operational_wrenches)."""
     plain = [StageSpec(st.name, str(st.mesh_path), st.mass, np.asarray(st.cog, float))
@@ -65,7 +66,7 @@ def stage_specs(product) -> list[StageSpec]:
     specs = []
     for i, st in enumerate(product.stages):
         spec = plain[i]
-        removals = [op for op in st.operations if op.kind == "component_removal"]
+        removals = [op for op in st.operations if op.kind == COMPONENT_REMOVAL]
         if removals and i + 1 < len(plain):
             op = removals[0]
             comp = RemovableComponent.from_stages(plain[i], plain[i + 1], np.asarray(op.point, float),
@@ -77,16 +78,26 @@ def stage_specs(product) -> list[StageSpec]:
 
 
 def twin_geometry(cell_geometry) -> CellGeometry:
-    """The twin's world from iiwa_bridge's cell geometry (one source of truth for both)."""
-    sensor = cell_geometry.world_T("ft_sensor")
-    worktable = cell_geometry.world_T("worktable")
-    obj = cell_geometry.world_T("object")
+    """The twin's world from the cell description's geometry
+    (:func:`cell_description.geometry.load_cell_geometry`, the one the arm bridge uses too)."""
+    sensor = _Frame(cell_geometry.world_T("ft_sensor"))
+    worktable = _Frame(cell_geometry.world_T("worktable"))
+    obj = _Frame(cell_geometry.world_T("object"))
     sensor_quat = _rot_to_quat_wxyz(sensor.rotation)
     yaw = float(np.arctan2(obj.rotation[1, 0], obj.rotation[0, 0]))
     return CellGeometry(sensor_pos_world=tuple(sensor.translation), sensor_quat_world=sensor_quat,
                         worktable_top_z_m=float(worktable.translation[2]),
                         object_xy_world=tuple(obj.translation[:2]), object_yaw_rad=yaw,
                         object_z_world=float(obj.translation[2]))
+
+
+class _Frame:
+    """A pose from a (4, 4) world transform, read as ``translation`` (3,) and ``rotation`` (3, 3)."""
+
+    def __init__(self, T):
+        T = np.asarray(T, dtype=float)
+        self.translation = T[:3, 3]
+        self.rotation = T[:3, :3]
 
 
 def _rot_to_quat_wxyz(R) -> tuple[float, float, float, float]:
@@ -218,7 +229,7 @@ class SimulatedCell:
 
     def _run(self) -> None:
         kin = self._kinematics_factory() if self._kinematics_factory else None
-        world_T_base = self.cell_geometry.world_T_base
+        world_T_base = np.asarray(self.cell_geometry.world_T_base, dtype=float)     # (4, 4)
         next_t = time.monotonic()
         carry = 0.0
         while not self._stop.is_set():
@@ -278,8 +289,8 @@ class SimulatedCell:
                 twin.set_vacuum(spec.id, sim.valve == _VACUUM)
 
     def _couple_tools(self, twin: CellTwin, kin, world_T_base, q) -> None:
-        gripper = world_T_base * kin.fk(q, "tcp_gripper")
-        driver = world_T_base * kin.fk(q, "tcp_screwdriver")
+        gripper = _Frame(world_T_base @ kin.fk(q, "tcp_gripper").homogeneous)
+        driver = _Frame(world_T_base @ kin.fk(q, "tcp_screwdriver").homogeneous)
         # the Hand-E's fingers meet something only where the product (or its component) is
         self.hande.set_object_width(self.config.finger_object_width_m
                                     if self._within_product(twin, gripper.translation) else None)
@@ -322,7 +333,7 @@ class SimulatedCell:
     def _screw_under(self, twin, tcp_world) -> Optional[np.ndarray]:
         best, best_d = None, self.config.press_engage_m
         for op in self.product.stages[self.stage].operations:
-            if op.kind in ("screw_removal", "screw_tightening"):
+            if op.kind in (SCREW_REMOVAL, SCREW_TIGHTENING):
                 p = twin.point_world(np.asarray(op.point, float))
                 d = float(np.linalg.norm(np.asarray(p) - tcp_world))
                 if d < best_d:

@@ -24,6 +24,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import trimesh
 import yaml
+from cell_description.hands import hand_catalogue
 
 from .errors import TwinSpecError
 
@@ -196,7 +197,8 @@ _MODEL_KEYS = ("r_suc_m", "r_phy_m", "f_suc_n", "t_suc_nm", "axial_stiffness_n_p
 
 @dataclass(frozen=True)
 class TwinConfig:
-    """The twin's constants; :meth:`default` reads the packaged ``data/twin.yaml``."""
+    """The twin's constants; :meth:`default` reads the packaged ``data/twin.yaml`` (its model rows
+    completed by the hand catalogue, :mod:`cell_description.hands`)."""
 
     sim: SimConfig = field(default_factory=SimConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
@@ -211,8 +213,13 @@ class TwinConfig:
 
     @classmethod
     def _packaged_dict(cls) -> Dict[str, Any]:
+        """``data/twin.yaml``, each model row over its hand-catalogue row (the datasheet values)."""
         text = resources.files("cell_twin").joinpath("data/twin.yaml").read_text()
-        return yaml.safe_load(text)
+        data = yaml.safe_load(text)
+        catalogue = hand_catalogue()
+        data["models"] = {name: {**(catalogue[name].values() if name in catalogue else {}), **row}
+                          for name, row in (data.get("models") or {}).items()}
+        return data
 
     @classmethod
     def default(cls) -> "TwinConfig":

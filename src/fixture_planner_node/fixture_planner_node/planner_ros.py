@@ -40,11 +40,12 @@ from typing import Any, Dict, Optional
 
 from cell_common.params import declare_parameters, one_line, param
 from cell_common.stop_signals import stop_requested
+from cell_description import topics
+from cell_description.qos import LATCHED
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from fixture_msgs.action import PlanLayout
 from fixture_msgs.msg import FixtureLayout
@@ -54,8 +55,6 @@ from .conversions import layout_to_msg
 from .errors import ConfigError, FixturePlannerError
 from .validation import (INITS, MAX_ITERATIONS, MAX_SEED, MAX_SEEDS, MAX_TEXT, GoalError, check_layout_fits,
                          check_parameters, validate_get_layout, validate_plan_goal)
-
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def _name_or_path(value: str):
@@ -105,9 +104,9 @@ class PlannerNode(Node):
         self._busy = False
         self._latest: Optional[Dict[str, Any]] = None
         group = ReentrantCallbackGroup()
-        self.pub = self.create_publisher(FixtureLayout, "fixture/layout", LATCHED)
-        self.srv = self.create_service(GetLayout, "planner/get_layout", self._on_get_layout, callback_group=group)
-        self.action = ActionServer(self, PlanLayout, "planner/plan", execute_callback=self._execute,
+        self.pub = self.create_publisher(FixtureLayout, topics.FIXTURE_LAYOUT, LATCHED)
+        self.srv = self.create_service(GetLayout, topics.PLANNER_GET_LAYOUT, self._on_get_layout, callback_group=group)
+        self.action = ActionServer(self, PlanLayout, topics.PLANNER_PLAN, execute_callback=self._execute,
                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel, callback_group=group)
         p = {n: self.get_parameter(n).value for n in ("product", "seed", "seeds", "iterations", "init", "weights",
                                                         "output_dir", "plan_on_start", "layout_file", "config_file")}

@@ -26,7 +26,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 
 from .config import ConfigLayer, PlannerConfig, build_config, file_layer, load_config, product_layer
 from .physics.evaluator import Evaluator
-from .products.loader import Product, load_product, resolve_product_file
+from .products import Product, load_product, resolve_product_file
 
 ProductRef = Union[str, Path, Product]
 

@@ -199,7 +199,7 @@ def test_the_evaluator_takes_objects_and_its_products_configuration(make_product
     would silently drop it, so it is refused."""
     from fixture_planner_node.config import load_config
     from fixture_planner_node.errors import ConfigError
-    from fixture_planner_node.products.loader import load_product
+    from fixture_planner_node.products import load_product
 
     folder = make_product([{}], evaluator={"physics": {"alpha_sf": 3.0, "cog_uncertainty_offsets_m": []}})
     with pytest.raises(TypeError, match="load_evaluator"):

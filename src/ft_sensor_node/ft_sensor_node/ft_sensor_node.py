@@ -26,11 +26,12 @@ from dataclasses import dataclass
 from typing import List, Optional
 
 from cell_common.params import ParameterError, declare_parameters, param
+from cell_description import topics
+from cell_description.qos import latched, reliable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from ft_sensor_node.dynpick_driver import Sample
@@ -106,12 +107,9 @@ class FtSensorNode(Node):
             port = self.emulator.port_path
 
         depth = p.qos_depth
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=(DurabilityPolicy.TRANSIENT_LOCAL if p.qos_transient_local
-                                     else DurabilityPolicy.VOLATILE))
-        self.pub = self.create_publisher(WrenchStamped, "ft_sensor/wrench", qos)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        qos = latched(depth) if p.qos_transient_local else reliable(depth)    # keep-last, reliable
+        self.pub = self.create_publisher(WrenchStamped, topics.FT_WRENCH, qos)
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.tare = SoftwareTare()
         # set by destroy_node: from then on the reader thread does not call into rclpy
         self._closing = False
@@ -129,7 +127,7 @@ class FtSensorNode(Node):
             max_torque_rate_nm_s=torque_rate, continuous_rate_hz=cont_rate,
             clock=self._now_ns, log=self._log)
 
-        self.tare_srv = self.create_service(Trigger, "ft_sensor/tare", self._on_tare,
+        self.tare_srv = self.create_service(Trigger, topics.FT_TARE, self._on_tare,
                                             callback_group=ReentrantCallbackGroup())
         self._diag_period = p.diagnostics_period_s
         self._diag_last = (time.monotonic(), 0)

@@ -1,33 +1,33 @@
-"""Configuration files of the bridge: the cell geometry and the bridge's limits and motion settings.
+"""Configuration of the bridge: its limits and motion settings, and its view of the cell geometry.
 
-Two YAML files live in the package's ``config/`` folder (installed to ``share/iiwa_bridge/config``):
-
-- ``cell_geometry.yaml``: poses of the cell frames ("iiwa_base", "ft_sensor", "worktable",
-  "object", "place", ...) as a tree rooted at "world", plus optional tool TCP overrides. Loaded by
-  :func:`load_cell_geometry` into a :class:`CellGeometry`.
-- ``iiwa_bridge.yaml``: limits (force, torque, workspace box, F/T timeout), control period, motion
-  speeds and the parameters of each operation. Loaded by :func:`load_bridge_config` into a
-  :class:`BridgeConfig`; the node exposes every leaf as a ROS parameter with a dotted name
-  (``limits.max_force_n``) whose default is the file's value.
+- ``iiwa_bridge.yaml`` (the package's ``config/`` folder, installed to ``share/iiwa_bridge/config``):
+  limits (force, torque, workspace box, F/T timeout), control period, motion speeds and the
+  parameters of each operation. Loaded by :func:`load_bridge_config` into a :class:`BridgeConfig`;
+  the node exposes every leaf as a ROS parameter with a dotted name (``limits.max_force_n``) whose
+  default is the file's value.
+- The cell geometry (frames "iiwa_base", "ft_sensor", "worktable", "object", "place", tool TCPs)
+  is the cell's description, ``cell_description/config/cell_geometry.yaml``, read by
+  :func:`cell_description.geometry.load_cell_geometry`; :func:`load_cell_geometry` here gives the
+  same geometry as ``pinocchio.SE3`` poses (:class:`CellGeometry`), what the kinematics use.
 
 Bad input raises :class:`~iiwa_bridge.errors.ConfigError` naming the file, the field and the value.
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pinocchio as pin
 import yaml
+from cell_description import geometry as description
+from cell_description.errors import GeometryError
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import ConfigError
 
 PACKAGE = "iiwa_bridge"
-ROOT_FRAME = "world"
-REQUIRED_FRAMES = ("iiwa_base", "ft_sensor", "worktable", "object")
+ROOT_FRAME = description.ROOT_FRAME
+REQUIRED_FRAMES = description.REQUIRED_FRAMES
 
 
 def config_dir() -> Path:
@@ -35,7 +35,7 @@ def config_dir() -> Path:
     try:
         from ament_index_python.packages import get_package_share_directory
         share = Path(get_package_share_directory(PACKAGE)) / "config"
-        if (share / "cell_geometry.yaml").is_file():
+        if (share / "iiwa_bridge.yaml").is_file():
             return share
     except Exception:  # noqa: BLE001 - not installed by colcon: fall back to the source tree
         pass
@@ -43,7 +43,7 @@ def config_dir() -> Path:
 
 
 def default_cell_geometry_path() -> Path:
-    return Path(os.environ.get("IIWA_CELL_GEOMETRY", config_dir() / "cell_geometry.yaml"))
+    return description.default_cell_geometry_path()
 
 
 def default_bridge_config_path() -> Path:
@@ -57,77 +57,29 @@ class _Strict(BaseModel):
 Vec3 = tuple[float, float, float]
 
 
-class FramePose(_Strict):
-    parent: str = ROOT_FRAME
-    xyz: Vec3 = (0.0, 0.0, 0.0)
-    rpy: Vec3 = (0.0, 0.0, 0.0)
-
-    def se3(self) -> pin.SE3:
-        return pin.SE3(pin.rpy.rpyToMatrix(*self.rpy), np.array(self.xyz, dtype=float))
-
-
-class ToolOffset(_Strict):
-    frame: str
-    xyz: Vec3
-    rpy: Vec3 = (0.0, 0.0, 0.0)
-
-    def se3(self) -> pin.SE3:
-        return pin.SE3(pin.rpy.rpyToMatrix(*self.rpy), np.array(self.xyz, dtype=float))
-
-
-class _CellGeometryFile(_Strict):
-    frames: dict[str, FramePose]
-    tools: dict[str, ToolOffset] = Field(default_factory=dict)
-
-    @model_validator(mode="after")
-    def _tree(self):
-        for name in REQUIRED_FRAMES:
-            if name not in self.frames:
-                raise ValueError(f"frame {name!r} is missing (required: {list(REQUIRED_FRAMES)})")
-        if ROOT_FRAME in self.frames:
-            raise ValueError(f"{ROOT_FRAME!r} is the root and cannot be defined")
-        for name, frame in self.frames.items():
-            seen = [name]
-            parent = frame.parent
-            while parent != ROOT_FRAME:
-                if parent not in self.frames:
-                    raise ValueError(f"frames.{name}.parent: unknown frame {parent!r}")
-                if parent in seen:
-                    raise ValueError(f"frames.{name}: parent cycle {' -> '.join(seen + [parent])}")
-                seen.append(parent)
-                parent = self.frames[parent].parent
-        return self
-
-
 class CellGeometry:
-    """Poses of the cell frames; every query returns a ``pinocchio.SE3`` (metres, radians).
+    """The cell description's geometry as ``pinocchio.SE3`` poses (metres, radians).
 
     ``world_T(name)`` is the pose of frame ``name`` in "world" (the robot table, z up);
     ``base_T(name)`` the same in the robot base frame "iiwa_base" (what the kinematics use).
+    ``description`` is the :class:`cell_description.geometry.CellGeometry` it wraps.
     """
 
-    def __init__(self, frames: dict[str, FramePose], tools: dict[str, ToolOffset], source: str):
-        self.frames = dict(frames)
-        self.tools = dict(tools)
-        self.source = source
-        self._world: dict[str, pin.SE3] = {ROOT_FRAME: pin.SE3.Identity()}
-        for name in self.frames:
-            self._resolve(name)
-
-    def _resolve(self, name: str) -> pin.SE3:
-        if name not in self._world:
-            frame = self.frames[name]
-            self._world[name] = self._resolve(frame.parent) * frame.se3()
-        return self._world[name]
+    def __init__(self, geometry: description.CellGeometry):
+        self.description = geometry
+        self.frames = geometry.frames
+        self.tools = geometry.tools
+        self.source = geometry.source
 
     @property
     def names(self) -> list[str]:
-        return list(self._world)
+        return self.description.names
 
     def world_T(self, name: str) -> pin.SE3:
-        if name not in self._world:
-            raise ConfigError(f"{self.source}: no frame {name!r}; frames: {self.names}")
-        return self._world[name].copy()
+        try:
+            return pin.SE3(self.description.world_T(name))
+        except GeometryError as exc:
+            raise ConfigError(str(exc)) from None
 
     def base_T(self, name: str) -> pin.SE3:
         return self.world_T("iiwa_base").actInv(self.world_T(name))
@@ -138,7 +90,7 @@ class CellGeometry:
 
     def tool_offsets(self) -> dict[str, pin.SE3]:
         """``{tcp_frame: flange_T_tcp}`` for :class:`~iiwa_bridge.kinematics.IiwaKinematics`."""
-        return {t.frame: t.se3() for t in self.tools.values()}
+        return {frame: pin.SE3(T) for frame, T in self.description.tool_offsets().items()}
 
 
 def _format_validation(path: Path, exc: ValidationError) -> str:
@@ -161,14 +113,12 @@ def _read_yaml(path: Path) -> Any:
 
 
 def load_cell_geometry(path: str | Path | None = None) -> CellGeometry:
-    """Load and validate ``cell_geometry.yaml`` (default: the package's, or $IIWA_CELL_GEOMETRY)."""
-    path = Path(path) if path else default_cell_geometry_path()
-    raw = _read_yaml(path)
+    """The cell geometry (default: cell_description's, or $IIWA_CELL_GEOMETRY) as SE3 poses; a bad
+    file raises :class:`ConfigError` with the description's message (file, field, value)."""
     try:
-        parsed = _CellGeometryFile.model_validate(raw)
-    except ValidationError as exc:
-        raise ConfigError(_format_validation(path, exc)) from None
-    return CellGeometry(parsed.frames, parsed.tools, str(path))
+        return CellGeometry(description.load_cell_geometry(path))
+    except GeometryError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 # ---------------------------------------------------------------------------- bridge config

@@ -46,11 +46,13 @@ from __future__ import annotations
 import math
 import numpy as np
 
+from cell_description.vocabulary import ARM_OPERATION_KINDS, EXCLUDED
+
 from .config import BridgeConfig, CellGeometry
 from .errors import InvalidGoalError
 from .motions.primitives import DIRECTIONS
 
-KINDS = ("screw_removal", "tightening", "component_removal", "directional")
+KINDS = ARM_OPERATION_KINDS
 #: A pull direction shorter than this has no usable direction (the primitive normalises it).
 MIN_DIRECTION_NORM = 1e-6
 #: The OnRobot Screwdriver's axial force range [N] and its torque range [N·m].
@@ -134,9 +136,8 @@ class GoalValidator:
         if kind != "directional":
             return None
         code = name.strip().lower() if isinstance(name, str) else name
-        if code == "z-n":
-            raise _fail("name", name, "z-n is excluded: it only compresses the balloon hands and "
-                                      "their linear modules")
+        if isinstance(code, str) and code in EXCLUDED:
+            raise _fail("name", name, f"{code} is excluded: {EXCLUDED[code]}")
         if code not in DIRECTIONS:
             raise _fail("name", name, f"must be a directional test, one of {sorted(DIRECTIONS)}")
         return code

@@ -35,6 +35,8 @@ from typing import List
 
 import numpy as np
 from cell_common.params import check_value, declare_parameters, declare_value, param, parameter_errors
+from cell_description import topics
+from cell_description.qos import best_effort, latched, reliable
 from fixture_msgs.action import RunOperation
 from fixture_msgs.msg import FixtureFault, FixtureState
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -42,7 +44,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 from std_srvs.srv import SetBool
@@ -57,15 +58,13 @@ from .tools.adapters import GripperTool, ScrewdriverTool
 from .tools.onrobot_screwdriver import DEFAULT_URL, OnRobotScrewdriver
 from .tools.robotiq_hande import RobotiqHandE
 
-WRENCH_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-FIXTURE_STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+WRENCH_QOS = reliable(100)
+LATCHED_QOS = latched(1)
+FIXTURE_STATE_QOS = reliable(10)
 # best effort: matches a reliable and a best-effort publisher alike; a lost renewal is covered
 # by the next one (10 Hz against a 0.5 s timeout)
-LEASE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-ACTIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
+LEASE_QOS = best_effort(10)
+ACTIVE_QOS = reliable(1)
 ACTIVE_PERIOD_S = 0.1
 # the execute callback ends a running operation (internal_error, arm held) when the control loop
 # did not complete a cycle for this long: nothing would stop the arm or finish the goal otherwise.
@@ -84,24 +83,24 @@ class IiwaBridgeParams:
     tool: str = param("screwdriver", "tool on the flange; both: a tool changer",
                       choices=("screwdriver", "gripper", "both"))
     config_file: str = param("", "bridge configuration YAML; empty: the package's config/iiwa_bridge.yaml")
-    cell_geometry_file: str = param("", "cell geometry YAML; empty: the package's config/cell_geometry.yaml")
-    urdf_file: str = param("", "arm URDF; empty: the package's urdf/iiwa14.urdf")
-    wrench_topic: str = param("ft_sensor/wrench", "F/T samples (geometry_msgs/WrenchStamped)", non_empty=True)
-    fault_topic: str = param("fixture/fault", "fixture faults (fixture_msgs/FixtureFault)", non_empty=True)
-    fixture_state_topic: str = param("fixture/state", "fixture supervisor's state (liveness)", non_empty=True)
-    lease_topic: str = param("iiwa/operation_lease", "clients' operation leases (std_msgs/String)",
+    cell_geometry_file: str = param("", "cell geometry YAML; empty: cell_description's config/cell_geometry.yaml")
+    urdf_file: str = param("", "arm URDF; empty: cell_description's urdf/iiwa14.urdf")
+    wrench_topic: str = param(topics.FT_WRENCH, "F/T samples (geometry_msgs/WrenchStamped)", non_empty=True)
+    fault_topic: str = param(topics.FIXTURE_FAULT, "fixture faults (fixture_msgs/FixtureFault)", non_empty=True)
+    fixture_state_topic: str = param(topics.FIXTURE_STATE, "fixture supervisor's state (liveness)", non_empty=True)
+    lease_topic: str = param(topics.IIWA_OPERATION_LEASE, "clients' operation leases (std_msgs/String)",
                              non_empty=True)
-    operation_active_topic: str = param("iiwa/operation_active", "published operation status "
+    operation_active_topic: str = param(topics.IIWA_OPERATION_ACTIVE, "published operation status "
                                         "(std_msgs/Bool)", non_empty=True)
-    joint_states_topic: str = param("joint_states", "joint states (published by the sim backend, "
+    joint_states_topic: str = param(topics.JOINT_STATES, "joint states (published by the sim backend, "
                                     "read from the driver otherwise)", non_empty=True)
-    tcp_pose_topic: str = param("iiwa/tcp_pose", "published TCP pose", non_empty=True)
+    tcp_pose_topic: str = param(topics.IIWA_TCP_POSE, "published TCP pose", non_empty=True)
     command_topic: str = param("joint_trajectory_controller/joint_trajectory", "trajectory "
                                "commands (joint_trajectory backend)", non_empty=True)
     external_wrench_topic: str = param("", "the driver's external-wrench estimate; empty: none "
                                        "(lbr: force_torque_broadcaster/wrench)")
-    action_name: str = param("iiwa/run_operation", "RunOperation action", non_empty=True)
-    arm_service: str = param("iiwa/arm", "arm/disarm service (std_srvs/SetBool)", non_empty=True)
+    action_name: str = param(topics.IIWA_RUN_OPERATION, "RunOperation action", non_empty=True)
+    arm_service: str = param(topics.IIWA_ARM, "arm/disarm service (std_srvs/SetBool)", non_empty=True)
     base_frame_id: str = param("iiwa_base", "frame of the published TCP pose", non_empty=True)
     joint_names: List[str] = param(list(JOINT_NAMES), "the driver's joint names, in A1..A7 order", length=7)
     initial_joint_positions_rad: List[float] = param([0.0] * 7, "sim backend's start; all zero: "

@@ -26,10 +26,11 @@ from typing import Mapping
 
 import numpy as np
 import pinocchio as pin
+from cell_description.geometry import IIWA_URDF
 
 from .errors import IkError, KinematicsError
 
-DEFAULT_URDF = Path(__file__).resolve().parent / "urdf" / "iiwa14.urdf"
+DEFAULT_URDF = IIWA_URDF
 FLANGE_FRAME = "iiwa_flange"
 BASE_FRAME = "iiwa_link_0"
 TOOL_FRAMES = {"screwdriver": "tcp_screwdriver", "gripper": "tcp_gripper"}
@@ -85,13 +86,13 @@ class IiwaKinematics:
     """Pinocchio model of the iiwa 14 with its flange and tool TCP frames.
 
     Args:
-        urdf_path: the URDF to load; default the package's ``urdf/iiwa14.urdf``.
+        urdf_path: the URDF to load; default cell_description's ``urdf/iiwa14.urdf``.
         tool_offsets: optional ``{tcp_frame_name: flange_T_tcp}`` replacing the URDF's nominal
-            tool frame placements (from ``cell_geometry.yaml`` ``tools:``).
+            tool frame placements (from ``cell_geometry.yaml`` ``tools:``; 4 x 4 transforms work too).
     """
 
     def __init__(self, urdf_path: str | Path | None = None,
-                 tool_offsets: Mapping[str, pin.SE3] | None = None):
+                 tool_offsets: Mapping[str, pin.SE3 | np.ndarray] | None = None):
         path = Path(urdf_path) if urdf_path else DEFAULT_URDF
         if not path.is_file():
             raise KinematicsError(f"URDF not found: {path}")
@@ -105,6 +106,8 @@ class IiwaKinematics:
         self.joint_names = [self.model.names[i] for i in range(1, self.model.njoints)]
         flange = self.frame_id(FLANGE_FRAME)
         for name, offset in (tool_offsets or {}).items():
+            if not isinstance(offset, pin.SE3):
+                offset = pin.SE3(np.asarray(offset, dtype=float))
             self._set_tool_offset(name, offset, flange)
         self.data = self.model.createData()
         self.lower = self.model.lowerPositionLimit.copy()

@@ -1,7 +1,10 @@
 """Load a product folder (``product.yaml`` + stage meshes) or a built-in product by name.
 
+The planner merges a product's ``evaluator:`` section over its own configuration (the planner
+validates it there); everything else a product says is read and checked here, without the planner.
+
 Example:
-    >>> from fixture_planner_node.products import load_product
+    >>> from cell_description.products import load_product
     >>> p = load_product("screwdriver")
     >>> [s.name for s in p.stages]
     ['intact', 'upper_housing_removed', 'motor_removed', 'circuit_board_removed']
@@ -17,8 +20,8 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from ..config import PlannerConfig, config_from_dict, load_config_dict, merge_overrides
-from ..errors import ConfigError, ProductError, format_validation_error
+from ..errors import ProductError, format_validation_error
+from ..vocabulary import COMPONENT_REMOVAL
 from .schema import ProductSpec
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "builtin"
@@ -48,8 +51,9 @@ class ModelTable:
 
 @dataclass(frozen=True)
 class Operation:
-    """One operation of a stage: ``kind`` is ``screw_removal``, ``screw_tightening`` or
-    ``component_removal``; ``point`` the application (screw or grip) point [m], ``force`` the task
+    """One operation of a stage: ``kind`` is one of
+    :data:`cell_description.vocabulary.PRODUCT_OPERATION_TYPES` (``screw_removal``,
+    ``screw_tightening``, ``component_removal``); ``point`` the application (screw or grip) point [m], ``force`` the task
     force F_op [N] on the object, ``torque`` the direct torque T_op about +z [N*m]."""
 
     kind: str
@@ -76,7 +80,8 @@ class Stage:
 
 @dataclass
 class Product:
-    """A loaded, validated product."""
+    """A loaded, validated product. ``evaluator_overrides`` is the product's ``evaluator:`` section
+    as written (the planner's business: it merges and validates it over its configuration)."""
 
     name: str
     description: str
@@ -91,18 +96,6 @@ class Product:
     def n_stages(self) -> int:
         return len(self.stages)
 
-    def config(self, base: Union[None, PlannerConfig, Dict[str, Any], str, Path] = None) -> PlannerConfig:
-        """The planner configuration for this product: ``base`` (a config, a raw dict, a YAML path, or
-        the packaged default) with this product's ``evaluator:`` overrides merged over it."""
-        if isinstance(base, PlannerConfig):
-            data = base.model_dump(mode="python")
-        elif isinstance(base, dict):
-            data = base
-        else:
-            data = load_config_dict(base)
-        return config_from_dict(merge_overrides(data, self.evaluator_overrides),
-                                source=f"{self.source} (evaluator overrides)")
-
     def identity(self) -> str:
         """A key that changes when the product file or one of its meshes changes (for caches)."""
         parts = [str(self.source), str(self.source.stat().st_mtime_ns)]
@@ -112,7 +105,7 @@ class Product:
 
 
 def builtin_products() -> List[str]:
-    """Names of the built-in products (folders under ``products/builtin``)."""
+    """Names of the built-in products (folders under ``cell_description/products/builtin``)."""
     return sorted(p.name for p in BUILTIN_DIR.iterdir() if p.is_dir() and any((p / f).is_file() for f in PRODUCT_FILES))
 
 
@@ -182,7 +175,9 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
         The :class:`Product`, meshes loaded.
 
     Raises:
-        ProductError: with the file, the field (``stages.1.mass_kg``) and the offending value named.
+        ProductError: with the file, the field (``stages.1.mass_kg``) and the offending value named
+            (:class:`cell_description.errors.ProductError`; the ``evaluator:`` section is checked
+            by the planner when it loads the product).
     """
     path = resolve_product_file(name_or_path).resolve()
     data = _read_mapping(path)
@@ -191,10 +186,6 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
     except ValidationError as exc:
         raise ProductError(format_validation_error(str(path), exc)) from None
     folder = path.parent
-    try:  # the evaluator overrides must form a valid configuration with the packaged defaults
-        config_from_dict(merge_overrides(load_config_dict(), spec.evaluator), source=f"{path}: evaluator")
-    except ConfigError as exc:
-        raise ProductError(str(exc)) from None
     m = spec.models
     models = ModelTable(tuple(x.name for x in m), np.array([x.r_suc_m for x in m]), np.array([x.r_phy_m for x in m]),
                         np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]))
@@ -204,7 +195,7 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
         v, f = _load_mesh(mesh_path, f"{path}: stages.{i}.mesh")
         ops = []
         for op in st.operations:
-            point = op.grip_point_m if op.type == "component_removal" else op.point_m
+            point = op.grip_point_m if op.type == COMPONENT_REMOVAL else op.point_m
             ops.append(Operation(op.type, op.name, np.array(point, float), np.array(op.force_n, float),
                                  float(op.torque_nm), getattr(op, "component", "")))
         stages.append(Stage(i, st.name, mesh_path, float(st.mass_kg), np.array(st.cog_m, float), tuple(ops), v, f))

@@ -1,11 +1,19 @@
 """Schema of a product folder's ``product.yaml`` (pydantic v2). The format is documented in the package
 README, section "Product folders"; :mod:`.loader` turns validation errors into :class:`ProductError`
-messages that name the file, the field and the value."""
+messages that name the file, the field and the value.
+
+``models:`` is optional: left out, the product uses the whole hand catalogue
+(:mod:`cell_description.hands`, in catalogue order). Each entry is either a catalogue model's name
+(``SGB30``) or a full row ``{name, r_suc_m, r_phy_m, f_suc_n, t_suc_nm}`` (a product's own or
+overriding values, as before the catalogue existed)."""
 from __future__ import annotations
 
 from typing import Annotated, Any, Dict, List, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from ..hands import HandModel, hand_catalogue
+from ..vocabulary import COMPONENT_REMOVAL, SCREW_REMOVAL, SCREW_TIGHTENING
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 Vec3 = Annotated[List[FiniteFloat], Field(min_length=3, max_length=3)]  # [x, y, z]
@@ -15,29 +23,12 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class ModelSpec(_Strict):
-    """One balloon-hand model: suction coverage radius, physical collision radius, maximum suction
-    force and torsional resistance limit (paper Table tab:sgb_models)."""
-
-    name: str = Field(min_length=1)
-    r_suc_m: float = Field(gt=0, lt=1, allow_inf_nan=False)
-    r_phy_m: float = Field(gt=0, lt=1, allow_inf_nan=False)
-    f_suc_n: float = Field(gt=0, allow_inf_nan=False)
-    t_suc_nm: float = Field(gt=0, allow_inf_nan=False)
-
-    @model_validator(mode="after")
-    def _radii(self):
-        if self.r_phy_m < self.r_suc_m:
-            raise ValueError(f"r_phy_m ({self.r_phy_m}) must not be smaller than r_suc_m ({self.r_suc_m})")
-        return self
+#: One balloon-hand model row (the catalogue's own row type).
+ModelSpec = HandModel
 
 
-DEFAULT_MODELS: List[Dict[str, Any]] = [
-    {"name": "SGB10", "r_suc_m": 0.0050, "r_phy_m": 0.0150, "f_suc_n": 7.5, "t_suc_nm": 0.06},
-    {"name": "SGB20", "r_suc_m": 0.0100, "r_phy_m": 0.0215, "f_suc_n": 23.0, "t_suc_nm": 0.11},
-    {"name": "SGB30", "r_suc_m": 0.0150, "r_phy_m": 0.0330, "f_suc_n": 57.0, "t_suc_nm": 0.17},
-    {"name": "SGB40", "r_suc_m": 0.0200, "r_phy_m": 0.0375, "f_suc_n": 85.0, "t_suc_nm": 0.23},
-]
+def _catalogue_rows() -> List[ModelSpec]:
+    return list(hand_catalogue().models)
 
 
 class _Op(_Strict):
@@ -50,14 +41,14 @@ class ScrewRemoval(_Op):
     """Screw removal at ``point_m``: task force ``force_n`` (e.g. [0, 0, -18]: the bit pushes down)
     and direct torque ``torque_nm`` about +z."""
 
-    type: Literal["screw_removal"]
+    type: Literal[SCREW_REMOVAL]
     point_m: Vec3
 
 
 class ScrewTightening(_Op):
     """Screw tightening at ``point_m`` (e.g. torque_nm -0.5 about z with a press force)."""
 
-    type: Literal["screw_tightening"]
+    type: Literal[SCREW_TIGHTENING]
     point_m: Vec3
 
 
@@ -65,7 +56,7 @@ class ComponentRemoval(_Op):
     """Component removal: the gripper pulls at ``grip_point_m`` with ``force_n`` (+z = up) and a
     direct torque ``torque_nm`` about z."""
 
-    type: Literal["component_removal"]
+    type: Literal[COMPONENT_REMOVAL]
     grip_point_m: Vec3
     component: str = ""
 
@@ -97,7 +88,7 @@ class ProductSpec(_Strict):
     name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     units: Literal["SI"]
-    models: List[ModelSpec] = Field(default_factory=lambda: [ModelSpec(**m) for m in DEFAULT_MODELS], min_length=1)
+    models: List[ModelSpec] = Field(default_factory=_catalogue_rows, min_length=1)
     evaluator: Dict[str, Any] = Field(default_factory=dict)
     stages: List[StageSpec] = Field(min_length=1)
 
@@ -110,6 +101,23 @@ class ProductSpec(_Strict):
                     raise ValueError(f"{what}[{i}].name {n!r} is used twice")
                 seen.add(n)
         return self
+
+    @field_validator("models", mode="before")
+    @classmethod
+    def _catalogue_names(cls, v):
+        """A model given by name is the catalogue's row of that name."""
+        if not isinstance(v, list):
+            return v
+        catalogue = hand_catalogue()
+        out = []
+        for item in v:
+            if isinstance(item, str):
+                if item not in catalogue:
+                    raise ValueError(f"{item!r} is not a model of the hand catalogue "
+                                     f"({', '.join(catalogue.names)}); give its full row instead")
+                item = catalogue[item]
+            out.append(item)
+        return out
 
     @field_validator("evaluator", mode="before")
     @classmethod

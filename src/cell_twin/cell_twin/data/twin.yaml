@@ -1,8 +1,9 @@
 # cell_twin: every constant the physics twin assumes, in SI units (m, kg, N, N*m, rad, s).
 #
-# The four balloon-hand models' r_suc_m, r_phy_m, f_suc_n and t_suc_nm are the paper's Table
-# tab:sgb_models (mm converted to m). Everything else is a twin assumption the paper does not state:
-# compliance, friction, pad mass, thresholds. `TwinConfig.load(path)` reads a file of the same shape;
+# The balloon-hand models' r_suc_m, r_phy_m, f_suc_n and t_suc_nm (the paper's Table
+# tab:sgb_models) come from the one hand catalogue, cell_description/data/hands.yaml; the rows under
+# `models:` here add what the twin assumes per model. Everything here is a twin assumption the paper
+# does not state: compliance, friction, pad mass, thresholds. `TwinConfig.load(path)` reads a file of the same shape;
 # `TwinConfig.from_dict` accepts a partial mapping and keeps these defaults for missing keys.
 # Assumed hand compliance: axial 3-10 N/mm (balloon + height module), lateral 0.6x axial, torsional
 # stiffness such that T_suc is reached at about 10 degrees of twist, bending a few N*m/rad.
@@ -53,16 +54,12 @@ hand_defaults:                 # used by every model unless the model overrides 
   lateral_travel_m: 0.015
   tilt_travel_rad: 0.5
 
-models:
-  SGB10: {r_suc_m: 0.005, r_phy_m: 0.0150, f_suc_n: 7.5, t_suc_nm: 0.06,
-          axial_stiffness_n_per_m: 3000.0, lateral_stiffness_n_per_m: 1800.0,
+models:                        # per catalogue model; the datasheet values are the catalogue's
+  SGB10: {axial_stiffness_n_per_m: 3000.0, lateral_stiffness_n_per_m: 1800.0,
           torsional_stiffness_nm_per_rad: 0.35, bending_stiffness_nm_per_rad: 0.5, pad_mass_kg: 0.02}
-  SGB20: {r_suc_m: 0.010, r_phy_m: 0.0215, f_suc_n: 23.0, t_suc_nm: 0.11,
-          axial_stiffness_n_per_m: 5000.0, lateral_stiffness_n_per_m: 3000.0,
+  SGB20: {axial_stiffness_n_per_m: 5000.0, lateral_stiffness_n_per_m: 3000.0,
           torsional_stiffness_nm_per_rad: 0.65, bending_stiffness_nm_per_rad: 1.0, pad_mass_kg: 0.03}
-  SGB30: {r_suc_m: 0.015, r_phy_m: 0.0330, f_suc_n: 57.0, t_suc_nm: 0.17,
-          axial_stiffness_n_per_m: 8000.0, lateral_stiffness_n_per_m: 5000.0,
+  SGB30: {axial_stiffness_n_per_m: 8000.0, lateral_stiffness_n_per_m: 5000.0,
           torsional_stiffness_nm_per_rad: 1.0, bending_stiffness_nm_per_rad: 2.0, pad_mass_kg: 0.05}
-  SGB40: {r_suc_m: 0.020, r_phy_m: 0.0375, f_suc_n: 85.0, t_suc_nm: 0.23,
-          axial_stiffness_n_per_m: 10000.0, lateral_stiffness_n_per_m: 6000.0,
+  SGB40: {axial_stiffness_n_per_m: 10000.0, lateral_stiffness_n_per_m: 6000.0,
           torsional_stiffness_nm_per_rad: 1.35, bending_stiffness_nm_per_rad: 3.0, pad_mass_kg: 0.07}

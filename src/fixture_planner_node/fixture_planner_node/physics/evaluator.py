@@ -43,7 +43,7 @@ import numpy as np
 
 from ..config import ObjectiveWeights, PlannerConfig, load_config
 from ..errors import ConfigError, LayoutError
-from ..products.loader import ModelTable, Product
+from ..products import ModelTable, Product
 from . import allocation, scores, support_region
 from .thresholds import at_least, at_most, compare
 from .surface import Grid, StageSurface, build_stage_surface

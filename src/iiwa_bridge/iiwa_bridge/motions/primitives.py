@@ -33,6 +33,7 @@ from typing import Any, Callable, Generator
 
 import numpy as np
 import pinocchio as pin
+from cell_description.vocabulary import DIRECTIONAL_TESTS, EXCLUDED
 
 from ..config import BridgeConfig
 from ..errors import MotionError
@@ -43,18 +44,12 @@ from .trajectory import JointLimits, JointTrajectory
 
 TOOL_DOWN = pin.SE3(pin.rpy.rpyToMatrix(0.0, math.pi, 0.0), np.zeros(3))
 
-#: The paper's 11 directional-load tests: code -> (kind, unit axis in the object frame, sign).
-#: x, y, z are translations of the TCP along the object axes; a, b, c rotations about axes through
-#: the TCP parallel to the object z, y, x axes (KUKA's A, B, C convention). z-n is excluded (it only
-#: compresses the balloon hands and their linear modules).
-DIRECTIONS: dict[str, tuple[str, np.ndarray]] = {
-    "x-p": ("translation", np.array([1.0, 0, 0])), "x-n": ("translation", np.array([-1.0, 0, 0])),
-    "y-p": ("translation", np.array([0, 1.0, 0])), "y-n": ("translation", np.array([0, -1.0, 0])),
-    "z-p": ("translation", np.array([0, 0, 1.0])),
-    "a-p": ("rotation", np.array([0, 0, 1.0])), "a-n": ("rotation", np.array([0, 0, -1.0])),
-    "b-p": ("rotation", np.array([0, 1.0, 0])), "b-n": ("rotation", np.array([0, -1.0, 0])),
-    "c-p": ("rotation", np.array([1.0, 0, 0])), "c-n": ("rotation", np.array([-1.0, 0, 0])),
-}
+#: The paper's 11 directional-load tests: code -> (kind, unit axis in the object frame, signed), from
+#: the one table of :mod:`cell_description.vocabulary` (its docstring gives the convention): x, y, z
+#: are translations of the TCP along the object axes; a, b, c rotations about axes through the TCP
+#: parallel to the object z, y, x axes (KUKA's A, B, C). z-n is excluded (it only compresses the
+#: balloon hands and their linear modules).
+DIRECTIONS: dict[str, tuple[str, np.ndarray]] = {t.name: (t.kind, np.array(t.unit)) for t in DIRECTIONAL_TESTS}
 
 
 @dataclass
@@ -380,9 +375,8 @@ def component_removal(ctx: MotionContext, q_start, target_obj, direction_obj,
 def direction_of(name: str) -> tuple[str, str, np.ndarray]:
     """``(code, "translation" | "rotation", unit axis in the object frame)`` of a test name."""
     code = name.strip().lower()
-    if code == "z-n":
-        raise MotionError("direction z-n is excluded: it only compresses the balloon hands and "
-                          "their linear modules")
+    if code in EXCLUDED:
+        raise MotionError(f"direction {code} is excluded: {EXCLUDED[code]}")
     if code not in DIRECTIONS:
         raise MotionError(f"unknown directional test {name!r}; expected one of {sorted(DIRECTIONS)}")
     kind, axis = DIRECTIONS[code]

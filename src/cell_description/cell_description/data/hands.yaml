@@ -1,0 +1,15 @@
+# cell_description: the balloon-hand catalogue, the one place the SGB models are written down.
+#
+# Convum SGB balloon hands, paper Table tab:sgb_models (millimetres converted to metres):
+#   r_suc_m   suction coverage radius (the sealing circle on the product) [m]
+#   r_phy_m   physical collision radius (the hand's own footprint; >= r_suc_m) [m]
+#   f_suc_n   maximum suction (tensile) force [N]
+#   t_suc_nm  torsional resistance limit about the hand axis [N*m]
+# Products refer to these by name (a product.yaml without `models:` uses all of them, in this
+# order); the planner's model indices follow this order. The twin adds its own assumed
+# compliance per model in cell_twin/data/twin.yaml. Read with cell_description.hands.
+models:
+  - {name: SGB10, r_suc_m: 0.005, r_phy_m: 0.015, f_suc_n: 7.5, t_suc_nm: 0.06}
+  - {name: SGB20, r_suc_m: 0.01, r_phy_m: 0.0215, f_suc_n: 23.0, t_suc_nm: 0.11}
+  - {name: SGB30, r_suc_m: 0.015, r_phy_m: 0.033, f_suc_n: 57.0, t_suc_nm: 0.17}
+  - {name: SGB40, r_suc_m: 0.02, r_phy_m: 0.0375, f_suc_n: 85.0, t_suc_nm: 0.23}
