@@ -67,7 +67,9 @@ def test_errors_are_one_line_without_traceback(tmp_path, capsys):
 
 def test_a_product_folder_written_elsewhere_just_works(tmp_path, capsys):
     dst = tmp_path / "my_shaver"
-    shutil.copytree(Path(__file__).resolve().parents[1] / "fixture_planner_node" / "products" / "builtin" / "shaver", dst)
+    from cell_description.products import BUILTIN_DIR
+
+    shutil.copytree(BUILTIN_DIR / "shaver", dst)
     assert main(["evaluate", "--product", str(dst), "--layout", str(EXAMPLES / "shaver_layout.json")]) == 0
     assert "all-stage feasible: yes" in capsys.readouterr().out
 
