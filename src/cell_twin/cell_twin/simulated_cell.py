@@ -58,9 +58,9 @@ class SimulatedCellConfig:
 
 
 def stage_specs(product) -> list[StageSpec]:
-    """Twin stages from a loaded product (:class:`cell_description.products.Product`): stage s carries the component its removal
-    operation takes away (mass and CoG from stages s and s+1; attach strength = the operation's
-    measured peak force, paper Table tab:operational_wrenches)."""
+    """Twin stages from a loaded product (:class:`cell_description.products.Product`): stage s
+    carries the component its removal operation takes away (mass and CoG from stages s and s+1;
+    attach strength = the operation's measured peak force, paper Table tab:operational_wrenches)."""
     plain = [StageSpec(st.name, str(st.mesh_path), st.mass, np.asarray(st.cog, float))
              for st in product.stages]
     specs = []

@@ -53,8 +53,9 @@ class ModelTable:
 class Operation:
     """One operation of a stage: ``kind`` is one of
     :data:`cell_description.vocabulary.PRODUCT_OPERATION_TYPES` (``screw_removal``,
-    ``screw_tightening``, ``component_removal``); ``point`` the application (screw or grip) point [m], ``force`` the task
-    force F_op [N] on the object, ``torque`` the direct torque T_op about +z [N*m]."""
+    ``screw_tightening``, ``component_removal``); ``point`` the application (screw or grip)
+    point [m], ``force`` the task force F_op [N] on the object, ``torque`` the direct torque T_op
+    about +z [N*m]."""
 
     kind: str
     name: str
