@@ -27,6 +27,10 @@ from .errors import HandCatalogueError, format_validation_error
 #: The packaged catalogue.
 CATALOGUE_FILE = Path(__file__).resolve().parent / "data" / "hands.yaml"
 
+#: Pad <-> product Coulomb friction of a model whose row has no ``mu_s`` (an ASSUMPTION, not a
+#: datasheet value: the twin's ``hand_defaults.friction`` in ``cell_twin/data/twin.yaml``).
+DEFAULT_FRICTION = 0.2
+
 
 class HandModel(BaseModel):
     """One balloon-hand model: suction coverage radius ``r_suc_m``, physical collision radius
@@ -40,6 +44,14 @@ class HandModel(BaseModel):
     r_phy_m: float = Field(gt=0, lt=1, allow_inf_nan=False)
     f_suc_n: float = Field(gt=0, allow_inf_nan=False)
     t_suc_nm: float = Field(gt=0, allow_inf_nan=False)
+    #: optional: pad <-> product Coulomb friction (assumed; :data:`DEFAULT_FRICTION` when absent).
+    #: The shear a hand carries before it slips is ``mu_s (f_i + F_suc / alpha_sf)``.
+    mu_s: Optional[float] = Field(default=None, gt=0, le=2, allow_inf_nan=False)
+
+    @property
+    def friction(self) -> float:
+        """``mu_s``, or :data:`DEFAULT_FRICTION` where the row does not give one."""
+        return DEFAULT_FRICTION if self.mu_s is None else float(self.mu_s)
 
     @model_validator(mode="after")
     def _radii(self):
@@ -96,8 +108,14 @@ class HandCatalogue:
                                  f"(the catalogue has {', '.join(self.names)})")
 
     def rows(self) -> List[Dict[str, Any]]:
-        """The models as plain mappings (``name`` plus the four values), in catalogue order."""
-        return [m.model_dump() for m in self.models]
+        """The models as plain mappings (``name``, the four values and ``mu_s`` where given), in
+        catalogue order."""
+        return [m.model_dump(exclude_none=True) for m in self.models]
+
+    def friction(self, name: str) -> float:
+        """The friction of model ``name``; :data:`DEFAULT_FRICTION` for a model not in the
+        catalogue (a product's own row) or a row without ``mu_s``."""
+        return self[name].friction if name in self else DEFAULT_FRICTION
 
 
 def load_hand_catalogue(path: Union[None, str, Path] = None) -> HandCatalogue:

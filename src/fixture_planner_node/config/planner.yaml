@@ -36,6 +36,8 @@ physics:                        # finite-contact stability and force-torque capa
     - [0.0, 0.005, 0.0]
     - [0.0, -0.005, 0.0]
   det_tol_m2: 1.0e-9            # |det A| below this (3 active hands) counts as collinear: min-norm pseudo-inverse instead
+  slip: false                   # true: slip is a capacity check of every load case, shear <= sum mu_s (f_i + F_suc/alpha_sf)
+                                # (mu_s: hand catalogue, assumed); false: J is the paper's
 
 quality:                        # stage quality (Eqs. stage_score_components, stage_quality)
   lambda_force: 0.30            # weight of the normalised force/torsion demand penalty I_force (max capacity utilisation)

@@ -107,10 +107,22 @@ def _run_evaluate(args) -> int:
     for warning in rep.warnings:
         print(f"fixture-planner: warning: {args.layout}: {warning}", file=sys.stderr)
     print(format_report(rep, verbose=args.verbose))
+    limits = None
+    if not args.no_limits:
+        from .physics.directional_limits import format_limits, layout_directional_limits
+
+        limits = layout_directional_limits(ev, lay.positions, models, slip=True)
+        print("")
+        print(f"predicted directional limits (model: tension, disc bending, torsion, tipping and slip; "
+              f"capacities F_suc/alpha_sf, alpha_sf = {ev.config.physics.alpha_sf:g}; load at the grip point "
+              "above the CoG; N for x/y/z, N*m for a/b/c; hN = the hand that fails):")
+        print(format_limits([st.name for st in ev.stages], limits, lay.ids))
     if args.json:
         out = Path(args.json)
         d = rep.to_dict()
         d["layout"] = lay.to_dict()
+        if limits is not None:
+            d["directional_limits"] = [[x.to_dict() for x in st] for st in limits]
         try:
             out.write_text(json.dumps(d, indent=2) + "\n")
         except OSError as exc:
@@ -125,6 +137,8 @@ def add_evaluate(sub) -> None:
     p.add_argument("--weights", default=None, help="objective weights preset J1..J10 (default from the config: J4)")
     p.add_argument("--json", default=None, metavar="OUT", help="also write the full report as JSON to OUT")
     p.add_argument("--verbose", "-v", action="store_true", help="print every load case and the score components")
+    p.add_argument("--no-limits", action="store_true",
+                   help="skip the predicted limits of the 11 directional tests per stage")
     p.set_defaults(func=_run_evaluate)
 
 

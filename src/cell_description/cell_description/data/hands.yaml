@@ -5,11 +5,18 @@
 #   r_phy_m   physical collision radius (the hand's own footprint; >= r_suc_m) [m]
 #   f_suc_n   maximum suction (tensile) force [N]
 #   t_suc_nm  torsional resistance limit about the hand axis [N*m]
+#   mu_s      OPTIONAL, ASSUMED (not in the datasheet nor the paper): pad <-> product Coulomb
+#             friction. A hand slips when its shear exceeds mu_s (f_i + F_suc/alpha_sf) (planner,
+#             physics.slip and the directional limits) or mu_s (F_n + F_suc) (twin seal). Source: the
+#             twin's pad friction, cell_twin/data/twin.yaml hand_defaults.friction (0.2, set so the
+#             twin's lateral slip of the screwdriver lies in the paper's 37-56 N, Table
+#             tab:directional_limits); rubber on ABS is typically 0.3-0.8, the vacuum pad's skirt
+#             carries most of the normal load on a small area. Absent -> 0.2 (hands.DEFAULT_FRICTION).
 # Products refer to these by name (a product.yaml without `models:` uses all of them, in this
 # order); the planner's model indices follow this order. The twin adds its own assumed
 # compliance per model in cell_twin/data/twin.yaml. Read with cell_description.hands.
 models:
-  - {name: SGB10, r_suc_m: 0.005, r_phy_m: 0.015, f_suc_n: 7.5, t_suc_nm: 0.06}
-  - {name: SGB20, r_suc_m: 0.01, r_phy_m: 0.0215, f_suc_n: 23.0, t_suc_nm: 0.11}
-  - {name: SGB30, r_suc_m: 0.015, r_phy_m: 0.033, f_suc_n: 57.0, t_suc_nm: 0.17}
-  - {name: SGB40, r_suc_m: 0.02, r_phy_m: 0.0375, f_suc_n: 85.0, t_suc_nm: 0.23}
+  - {name: SGB10, r_suc_m: 0.005, r_phy_m: 0.015, f_suc_n: 7.5, t_suc_nm: 0.06, mu_s: 0.2}
+  - {name: SGB20, r_suc_m: 0.01, r_phy_m: 0.0215, f_suc_n: 23.0, t_suc_nm: 0.11, mu_s: 0.2}
+  - {name: SGB30, r_suc_m: 0.015, r_phy_m: 0.033, f_suc_n: 57.0, t_suc_nm: 0.17, mu_s: 0.2}
+  - {name: SGB40, r_suc_m: 0.02, r_phy_m: 0.0375, f_suc_n: 85.0, t_suc_nm: 0.23, mu_s: 0.2}

@@ -49,6 +49,9 @@ class PhysicsConfig(_Section):
     tip_margin_min_m: float = Field(ge=0)
     cog_uncertainty_offsets_m: List[Tuple[float, float, float]]
     det_tol_m2: float = Field(gt=0)
+    #: slip as a capacity check of every load case (shear <= sum mu_s (f_i + F_suc/alpha_sf));
+    #: off (default): J is the paper's
+    slip: bool = False
 
     @field_validator("gravity_direction")
     @classmethod

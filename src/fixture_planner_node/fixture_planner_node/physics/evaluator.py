@@ -44,7 +44,9 @@ import numpy as np
 from ..config import ObjectiveWeights, PlannerConfig, load_config
 from ..errors import ConfigError, LayoutError
 from ..products import ModelTable, Product
-from . import allocation, scores, support_region
+from cell_description.hands import hand_catalogue
+
+from . import allocation, directional_limits, scores, support_region
 from .thresholds import at_least, at_most, compare
 from .surface import Grid, StageSurface, build_stage_surface
 
@@ -144,6 +146,9 @@ class Evaluator:
         self.product = product
         self.config = config
         self.models: ModelTable = self.product.models
+        cat = hand_catalogue()
+        #: (n_models,) pad <-> product friction mu_s per model (catalogue, assumed; see hands.yaml)
+        self.friction = np.array([cat.friction(n) for n in self.models.names], float)
         sc = self.config.surface
         lo = np.min([s.vertices.min(0) for s in self.product.stages], axis=0)
         hi = np.max([s.vertices.max(0) for s in self.product.stages], axis=0)
@@ -293,6 +298,14 @@ class Evaluator:
         t_lim = np.where(active, t_cap, np.inf).min(axis=1)  # (N,) weakest active hand
         torsion_ok = at_most(mu_abs, t_lim[:, None])  # (N, L)
         ops_ok = force_ok & torsion_ok[:, None, :]
+        slip_ok = None
+        if cfg.physics.slip:
+            # the shear of each load case against friction on the normal force plus suction
+            shear = np.hypot(st.wrench[..., 0], st.wrench[..., 1])[None]            # (1, Cc, L)
+            cap = directional_limits.shear_capacity(f, f_cap[:, None, None, :], self.friction[mdl][:, None, None, :],
+                                                    active[:, None, None, :])
+            slip_ok = at_most(shear, cap)
+            ops_ok = ops_ok & slip_ok
         case_ok = ops_ok & tip_ok[:, :, None] & geom_ok[:, None, None]
         r_stab = case_ok.mean(axis=(1, 2))
         nominal_ok = ops_ok[:, 0, :]
@@ -333,7 +346,7 @@ class Evaluator:
         if detail:
             out.update(dict(idx=idx, dist=dist, cov=cov, collide=collide, gaps=gaps, edge_ok=edge_ok, enough=enough,
                             margin=margin, area=area, tip_ok=tip_ok, f=f, mu=(-st.t_op[None, :, None] / n_div[:, None, None]) * act_f[:, None, :] + 0.0,
-                            force_ok=force_ok, tension_ok=alloc["tension_ok"], bending=alloc["bending"],
+                            force_ok=force_ok, slip_ok=slip_ok, tension_ok=alloc["tension_ok"], bending=alloc["bending"],
                             bending_cap=alloc["bending_cap"], moments=alloc["moments"], use_disc=alloc["use_disc"], torsion_ok=torsion_ok, f_cap=f_cap, t_cap=t_cap, i_force=i_force,
                             p_red=p_red, red=red, u_margin=u_margin, u_area=u_area, B=B, comps=comps, shortfall=shortfall,
                             op_fail=op_fail, mean_margin=mean_margin, r_suc=r_suc, r_phy=r_phy))
@@ -497,6 +510,13 @@ class Evaluator:
         loads = []
         for l, name in enumerate(st.load_names):
             ok = bool(r["force_ok"][0, 0, l] and r["torsion_ok"][0, l])
+            if r["slip_ok"] is not None and not r["slip_ok"][0, 0, l]:
+                ok = False
+                shear = float(np.hypot(st.wrench[0, l, 0], st.wrench[0, l, 1]))
+                cap = float(directional_limits.shear_capacity(r["f"][0, 0, l], r["f_cap"][0], self.friction[mdl],
+                                                              r["active"][0]))
+                failed.append(f"{name}: slip: shear {compare(shear, cap, 1.0, 'N', '>')} "
+                              "(sum mu_s (f + F_suc/alpha_sf), physics.slip)")
             disc = bool(r["use_disc"][0, 0, l])
             lh = []
             for i in range(3):

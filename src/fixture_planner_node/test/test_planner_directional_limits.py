@@ -1,0 +1,143 @@
+"""The model's predicted limits of the 11 directional tests, and slip as a capacity check
+(issue 14, item 5): closed forms on symmetric supports and plate products derived by hand."""
+import math
+
+import numpy as np
+import pytest
+
+from cell_description.hands import DEFAULT_FRICTION, hand_catalogue
+from fixture_planner_node.physics import directional_limits as dl
+from fixture_planner_node.resolve import load_evaluator
+
+G0 = 9.81
+MASS = 0.5
+F_CAP = 20.0                      # per hand [N]
+T_CAP = 0.2                       # per hand [N*m]
+MU = 0.3
+R_SUC = 0.015
+SIDE = 0.12                       # equilateral triangle centred on the CoG
+
+
+def _triangle():
+    r = SIDE / math.sqrt(3.0)
+    return np.array([[r * math.cos(a), r * math.sin(a), 0.0] for a in (0.0, 2 * math.pi / 3, 4 * math.pi / 3)])
+
+
+def _limits(grip_z=0.03, slip=True, **kw):
+    args = dict(mass=MASS, g0=G0, d_g=(0.0, 0.0, -1.0), cog=np.array([0.0, 0.0, 0.01]),
+                grip=np.array([0.0, 0.0, grip_z]), positions=_triangle(), active=np.ones(3, bool),
+                r_suc=np.full(3, R_SUC), f_cap=np.full(3, F_CAP), t_cap=np.full(3, T_CAP), mu=np.full(3, MU),
+                slip=slip)
+    args.update(kw)
+    return {d.direction: d for d in dl.directional_limits(**args)}
+
+
+def test_shear_capacity_is_friction_on_normal_force_plus_suction():
+    f = np.array([2.0, -5.0, -30.0])                  # the third hand pulled beyond its suction
+    cap = dl.shear_capacity(f, F_CAP, MU, np.array([True, True, True]))
+    assert cap == pytest.approx(MU * (22.0 + 15.0 + 0.0))
+    assert dl.shear_capacity(f, F_CAP, MU, np.array([True, False, True])) == pytest.approx(MU * 22.0)
+
+
+def test_a_push_at_the_cog_height_slips_at_mu_times_weight_plus_suction():
+    """Grip at the CoG: no moment, the normal forces stay M g / 3; slip at mu (M g + 3 F_cap) in
+    every horizontal direction, and without the slip term nothing limits the push."""
+    lim = _limits(grip_z=0.01)
+    want = MU * (MASS * G0 + 3 * F_CAP)
+    for d in ("x-p", "x-n", "y-p", "y-n"):
+        assert lim[d].limit == pytest.approx(want, rel=1e-6)
+        assert lim[d].check == "slip"
+    paper = _limits(grip_z=0.01, slip=False)
+    assert math.isinf(paper["x-p"].limit) and paper["x-p"].check is None
+
+
+def test_an_upward_pull_above_the_cog_parts_at_the_suction_minus_the_weight():
+    lim = _limits()
+    assert lim["z-p"].limit == pytest.approx(3 * F_CAP + MASS * G0, rel=1e-6)
+    assert lim["z-p"].check in ("tension", "bending")
+
+
+def test_a_twist_about_z_paper_rule_and_with_friction_on_the_lever_arms():
+    paper = _limits(slip=False)
+    assert paper["a-p"].limit == pytest.approx(3 * T_CAP, rel=1e-6)
+    assert paper["a-n"].check == "torsion"
+    with_slip = _limits()
+    arm = SIDE / math.sqrt(3.0)
+    want = 3 * T_CAP + MU * (MASS * G0 + 3 * F_CAP) * arm
+    assert with_slip["a-p"].limit == pytest.approx(want, rel=1e-6)
+
+
+def test_a_tilt_about_y_parts_the_lifted_hands_at_their_suction():
+    """A moment M_y = lam (right hand about +y) presses the hand at +x (x = r) and lifts the two at
+    x = -r/2: min-norm point forces f_i = M g/3 + lam x_i / (1.5 r^2). b-n lifts hand 0 at
+    lam / (1.5 r) per newton (parts at 1.5 r (M g/3 + F_cap)); b-p lifts hands 1 and 2 at half that
+    rate (parts at 3 r (M g/3 + F_cap))."""
+    lim = _limits()
+    r = SIDE / math.sqrt(3.0)
+    base = MASS * G0 / 3 + F_CAP
+    assert lim["b-n"].limit == pytest.approx(1.5 * r * base, rel=1e-6)
+    assert lim["b-n"].check == "tension" and lim["b-n"].hand == 0
+    assert lim["b-p"].limit == pytest.approx(3.0 * r * base, rel=1e-6)
+    assert lim["b-p"].check == "tension" and lim["b-p"].hand in (1, 2)
+
+
+def test_no_active_hand_or_a_failed_tipping_margin_gives_zero():
+    lim = _limits(tip_ok=False)
+    assert all(d.limit == 0.0 and d.check == "tipping" for d in lim.values())
+    heavy = _limits(mass=10.0)                          # a heavier product is pulled out later
+    assert heavy["z-p"].limit == pytest.approx(3 * F_CAP + 10.0 * G0, rel=1e-6)
+
+
+def test_grip_point_is_the_mesh_top_above_the_point(shapes):
+    m = shapes.plate_mesh(thick=0.02)
+    assert dl.grip_point(m.vertices, m.faces, (0.01, 0.02)) == pytest.approx([0.01, 0.02, 0.02])
+    assert dl.grip_point(m.vertices, m.faces, (1.0, 1.0))[2] == pytest.approx(0.02)   # outside: top z
+
+
+def test_the_catalogue_friction_is_optional_with_a_documented_default(tmp_path):
+    cat = hand_catalogue()
+    assert cat["SGB30"].friction == pytest.approx(0.2)
+    assert cat.friction("MY_OWN_HAND") == DEFAULT_FRICTION
+    from cell_description.hands import load_hand_catalogue
+
+    p = tmp_path / "hands.yaml"
+    p.write_text("models:\n  - {name: X, r_suc_m: 0.01, r_phy_m: 0.02, f_suc_n: 10, t_suc_nm: 0.1}\n")
+    old = load_hand_catalogue(p)
+    assert old["X"].mu_s is None and old["X"].friction == DEFAULT_FRICTION
+    assert "mu_s" not in old.rows()[0]
+
+
+def _lateral(fx):
+    return {"type": "screw_removal", "name": "side push", "point_m": [0.0, 0.0, 0.01],
+            "force_n": [fx, 0.0, -5.0], "torque_nm": 0.0}
+
+
+def test_slip_switched_on_fails_a_lateral_operation_beyond_friction(make_product, shapes):
+    """1 kg plate on three SGB30 (F_cap = 28.5 N): with slip on, a side push of fx fails once
+    fx > 0.2 (9.81 + 5 + 3 x 28.5) = 20.06 N; with slip off (the default) J is the paper's."""
+    pos = np.asarray(shapes.triangle(0.12), float)
+    for fx, holds in ((15.0, True), (25.0, False)):
+        off = make_product([{"operations": [_lateral(fx)]}])
+        on = make_product([{"operations": [_lateral(fx)]}],
+                          evaluator={"physics": {"cog_uncertainty_offsets_m": [], "slip": True}})
+        r_off = load_evaluator(off).evaluate_layout(pos, [2, 2, 2])
+        r_on = load_evaluator(on).evaluate_layout(pos, [2, 2, 2])
+        assert r_off.stages[0].feasible
+        assert r_on.stages[0].feasible is holds
+        if not holds:
+            assert any("slip" in f for f in r_on.stages[0].failed_checks)
+        else:
+            assert r_on.J == pytest.approx(r_off.J)
+
+
+def test_layout_limits_of_a_builtin_product(evaluators):
+    ev = evaluators.get("screwdriver")
+    pos = [[0.143, -0.001, 0.0], [0.034, 0.001, 0.0], [0.023, -0.128, 0.002]]
+    mdl = [ev.models.index("SGB40")] * 3
+    lim = dl.layout_directional_limits(ev, pos, mdl)
+    assert len(lim) == ev.n_stages and all(len(s) == 11 for s in lim)
+    assert all(d.limit > 0 for s in lim for d in s)
+    one = dl.layout_directional_limits(ev, pos, mdl, alpha_sf=1.0)[0]
+    assert one[0].limit > lim[0][0].limit               # the physical capacity holds more
+    text = dl.format_limits([s.name for s in ev.stages], lim, (1, 2, 3))
+    assert "x-p" in text and "c-n" in text
