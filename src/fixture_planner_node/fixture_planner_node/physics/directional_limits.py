@@ -92,7 +92,7 @@ def grip_point(vertices: np.ndarray, faces: np.ndarray, xy: Sequence[float]) -> 
     a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
     det = (b[:, 1] - c[:, 1]) * (a[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (a[:, 1] - c[:, 1])
     ok = np.abs(det) > 1e-15
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         l1 = ((b[:, 1] - c[:, 1]) * (x - c[:, 0]) + (c[:, 0] - b[:, 0]) * (y - c[:, 1])) / det
         l2 = ((c[:, 1] - a[:, 1]) * (x - c[:, 0]) + (a[:, 0] - c[:, 0]) * (y - c[:, 1])) / det
         l3 = 1.0 - l1 - l2
@@ -100,7 +100,8 @@ def grip_point(vertices: np.ndarray, faces: np.ndarray, xy: Sequence[float]) -> 
     inside = ok & (l1 >= eps) & (l2 >= eps) & (l3 >= eps)
     if not inside.any():
         return np.array([x, y, float(v[:, 2].max())])
-    z = l1 * a[:, 2] + l2 * b[:, 2] + l3 * c[:, 2]
+    with np.errstate(invalid="ignore", over="ignore"):
+        z = l1 * a[:, 2] + l2 * b[:, 2] + l3 * c[:, 2]
     return np.array([x, y, float(z[inside].max())])
 
 
