@@ -225,6 +225,26 @@ def _num(value, spec: str = ".2f") -> str:
     return format(value, spec)
 
 
+def predicted_limits(product: str, layout: dict) -> dict:
+    """The planner model's predicted limit of each directional test at stage 0 for ``layout``
+    (``fixture_planner_node.physics.directional_limits``, slip on, physical capacity F_suc as the
+    twin's seals hold): ``{direction: limit}`` in N or N*m; ``{}`` where it cannot be computed (the
+    report then reads n/a: the demo never fails on it)."""
+    try:
+        import numpy as np
+        from fixture_planner_node.physics.directional_limits import layout_directional_limits
+        from fixture_planner_node.resolve import load_evaluator
+
+        ev = load_evaluator(product)
+        pos = np.array([h["position"] for h in layout["hands"]], float)
+        mdl = [ev.models.index(h["model"]) for h in layout["hands"]]
+        lim = layout_directional_limits(ev, pos, mdl, slip=True, alpha_sf=1.0)[0]
+        return {d.direction: d.limit for d in lim}
+    except Exception as exc:  # noqa: BLE001 - a report column, not a reason to fail the demo
+        log(f"predicted directional limits not available ({type(exc).__name__}: {exc})")
+        return {}
+
+
 def write_report(out: Path, product: str, layout: dict, statuses: list, support_log: list,
                  report, bag: Path, plots: list) -> Path:
     from cell_analysis import paper_peaks_path, render_report, report_from_peaks
@@ -249,12 +269,15 @@ def write_report(out: Path, product: str, layout: dict, statuses: list, support_
             losses.setdefault(e["stage"], []).append(str(e["reason"]))
     lines += [f"- stage {s}: lost {len(r)} times ({', '.join(f'{k} x{r.count(k)}' for k in sorted(set(r)))})"
               for s, r in sorted(losses.items())] or ["- support was never lost"]
+    pred = predicted_limits(product, layout)
     lines += ["", "## Directional peaks: twin beside the paper (Table tab:directional_limits)", "",
-              "| direction | twin |ΔF| [N] | paper |ΔF| [N] | twin |ΔM| [N·m] | paper |ΔM| [N·m] |",
-              "|---|---|---|---|---|"]
+              "Model: the planner's predicted limit at stage 0 (|ΔF| for x/y/z, |ΔM| for a/b/c; "
+              "slip on, capacity F_suc).", "",
+              "| direction | model limit | twin |ΔF| [N] | paper |ΔF| [N] | twin |ΔM| [N·m] | paper |ΔM| [N·m] |",
+              "|---|---|---|---|---|---|"]
     for d, v in ours.get("directions", {}).items():
         pv = paper.get("directions", {}).get(d, {})
-        lines.append(f"| {d} | {_num(v.get('F'))} | {_num(pv.get('F'))} | {_num(v.get('M'))} | "
+        lines.append(f"| {d} | {_num(pred.get(d))} | {_num(v.get('F'))} | {_num(pv.get('F'))} | {_num(v.get('M'))} | "
                      f"{_num(pv.get('M'))} |")
     lines += ["", "## Margins: twin beside the paper (Table tab:operational_load_margin)", "",
               "| operation | twin mean ξ [%] | paper mean ξ [%] |", "|---|---|---|"]

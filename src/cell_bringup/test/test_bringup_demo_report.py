@@ -35,5 +35,20 @@ def test_report_with_no_directional_data_has_na_cells(tmp_path):
 def test_report_with_partial_data_shows_what_was_measured(tmp_path):
     report = _report(tmp_path, keep_directions=("x-p", "a-p"))
     text = write_report(tmp_path, "screwdriver", LAYOUT, [], [], report, tmp_path / "bag", []).read_text()
-    assert "| x-p | 37.20 | 37.20 |" in text
+    row = next(line for line in text.splitlines() if line.startswith("| x-p |"))
+    assert row.count("37.20") == 2                               # twin (from the peaks) and paper
+    assert "| direction | model limit |" in text
     assert "| dis-1 |" not in text.split("## Full tables")[0]        # not measured: no margin row
+
+
+def test_predicted_limits_of_the_planned_layout_are_in_the_report_columns():
+    import json
+    from pathlib import Path
+
+    from cell_bringup.demo import predicted_limits
+
+    root = Path(__file__).resolve().parents[2] / "fixture_planner_node" / "examples"
+    layout = json.loads((root / "screwdriver_layout.json").read_text())
+    pred = predicted_limits("screwdriver", layout)
+    assert len(pred) == 11 and 20.0 < pred["x-p"] < 200.0 and 0.5 < pred["a-p"] < 20.0
+    assert predicted_limits("no_such_product", layout) == {}
