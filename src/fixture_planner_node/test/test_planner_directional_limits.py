@@ -141,3 +141,10 @@ def test_layout_limits_of_a_builtin_product(evaluators):
     assert one[0].limit > lim[0][0].limit               # the physical capacity holds more
     text = dl.format_limits([s.name for s in ev.stages], lim, (1, 2, 3))
     assert "x-p" in text and "c-n" in text
+
+
+def test_a_products_own_row_may_set_its_friction(make_product):
+    rows = [{"name": "GRIPPY", "r_suc_m": 0.015, "r_phy_m": 0.033, "f_suc_n": 57.0, "t_suc_nm": 0.17, "mu_s": 0.5},
+            "SGB30"]
+    ev = load_evaluator(make_product([{}], models=rows))
+    assert ev.friction.tolist() == pytest.approx([0.5, 0.2])

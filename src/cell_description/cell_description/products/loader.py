@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Tuple, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import yaml
@@ -37,6 +37,8 @@ class ModelTable:
     r_phy: np.ndarray  # (n_models,) physical collision radius [m]
     f_suc: np.ndarray  # (n_models,) maximum suction force [N]
     t_suc: np.ndarray  # (n_models,) torsional resistance limit [N*m]
+    #: (n_models,) pad friction mu_s (assumed; the row's ``mu_s`` or hands.DEFAULT_FRICTION)
+    friction: Optional[np.ndarray] = None
 
     def __len__(self) -> int:
         return len(self.names)
@@ -189,7 +191,8 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
     folder = path.parent
     m = spec.models
     models = ModelTable(tuple(x.name for x in m), np.array([x.r_suc_m for x in m]), np.array([x.r_phy_m for x in m]),
-                        np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]))
+                        np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]),
+                        np.array([x.friction for x in m]))
     stages = []
     for i, st in enumerate(spec.stages):
         mesh_path = (folder / st.mesh).resolve()

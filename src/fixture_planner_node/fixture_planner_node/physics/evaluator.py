@@ -146,9 +146,13 @@ class Evaluator:
         self.product = product
         self.config = config
         self.models: ModelTable = self.product.models
-        cat = hand_catalogue()
-        #: (n_models,) pad <-> product friction mu_s per model (catalogue, assumed; see hands.yaml)
-        self.friction = np.array([cat.friction(n) for n in self.models.names], float)
+        #: (n_models,) pad <-> product friction mu_s per model (the product's rows, else the
+        #: catalogue's by name; assumed, see cell_description/data/hands.yaml)
+        if self.models.friction is not None:
+            self.friction = np.asarray(self.models.friction, float)
+        else:
+            cat = hand_catalogue()
+            self.friction = np.array([cat.friction(n) for n in self.models.names], float)
         sc = self.config.surface
         lo = np.min([s.vertices.min(0) for s in self.product.stages], axis=0)
         hi = np.max([s.vertices.max(0) for s in self.product.stages], axis=0)
