@@ -9,7 +9,7 @@ setup:
 	@tools/setup.sh
 
 demo: setup
-	@tools/isolated $(PY) -m cell_bringup.demo --product $(PRODUCT) $(if $(filter 1,$(QUICK)),--quick,)
+	@tools/isolated $(PY) -m cell_bringup.demo --product "$(PRODUCT)" $(if $(filter 1,$(QUICK)),--quick,)
 
 test: setup
 	@tools/run_tests.sh $(ARGS)

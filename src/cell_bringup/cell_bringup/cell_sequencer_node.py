@@ -159,7 +159,7 @@ class CellSequencerNode(Node):
 
     def _rejection(self, msg: StageRequest) -> str:
         """Why ``msg`` cannot run now, or ''."""
-        if msg.object and msg.object != self.product.name:
+        if msg.object and not self.product.refers_to(msg.object):
             return f"this cell runs {self.product.name!r}, not {msg.object!r}"
         try:
             stage_trials(self.product, msg.stage, self.protocol)

@@ -1,6 +1,6 @@
 """The main job on the simulated cell: plan, fixture, disassemble, record, analyse.
 
-    python -m cell_bringup.demo [--product screwdriver|shaver] [--quick] [--out out/demo]
+    python -m cell_bringup.demo [--product screwdriver|shaver|PRODUCT_DIR] [--quick] [--out out/demo]
 
 1. plans the shared layout with `fixture-planner plan` (DDPM + BO);
 2. brings the cell up, every node its own process (cell_bringup.bringup), the planner node
@@ -318,7 +318,8 @@ def main(argv=None) -> int:
 def _run(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="cell-demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--product", default="screwdriver")
+    parser.add_argument("--product", default="screwdriver",
+                        help="a built-in product name or a product folder (default: screwdriver)")
     parser.add_argument("--quick", action="store_true", help="small planning budget, short protocol")
     parser.add_argument("--out", type=Path, default=Path("out/demo"))
     parser.add_argument("--seed", type=int, default=0)
@@ -343,7 +344,8 @@ def _run(argv=None) -> int:
                                           + ("" if st["feasible"] else " INFEASIBLE")
                                           for st in layout["stages"])
         + f"; C={layout['C']:.3f} Q={layout['Q']:.3f} J={layout['J']:.4f}")
-    bag_name = time.strftime(f"demo_{args.product}_%Y%m%d_%H%M%S")
+    # a plain directory name whatever --product was (a built-in name or a folder path)
+    bag_name = time.strftime(f"demo_{product.slug()}_%Y%m%d_%H%M%S")
     cell = CellBringup(args.product, out / "cell", out / "layout.json", bag_name,
                        bags_dir=args.bags_dir, quick=args.quick)
     client = None
@@ -368,7 +370,7 @@ def _run(argv=None) -> int:
             if dead:
                 raise RuntimeError(f"{dead[0].name} died; see {dead[0].log_path}")
             log(f"stage {stage} ({product.stages[stage].name})")
-            statuses.append(client.run_stage(args.product, stage, args.stage_timeout_s))
+            statuses.append(client.run_stage(product.name, stage, args.stage_timeout_s))
         cell.stop("recorder")  # closes the bag
     finally:
         support_log = client.support_log if client else []
@@ -381,7 +383,7 @@ def _run(argv=None) -> int:
     (out / "margins.json").write_text(report.to_json())
     plots = write_plots(report, out / "plots")
     print(render_report(report))
-    path = write_report(out, args.product, layout, statuses, support_log, report, bag, plots)
+    path = write_report(out, product.name, layout, statuses, support_log, report, bag, plots)
     log(f"report: {path}; plots in {out / 'plots'}; total {time.monotonic() - t0:.0f} s")
     return 0
 

@@ -1,6 +1,7 @@
 """``fixture-planner``: command-line interface of the planner.
 
-Subcommands: ``products`` (list built-in products), ``evaluate`` (score a layout over all stages),
+Subcommands: ``products`` (list built-in products and folders given), ``check`` (validate a
+product folder; cli_check.py), ``evaluate`` (score a layout over all stages),
 ``show`` (draw a stage's R/G/E classification with a layout). Each subcommand is registered by one
 ``add_<name>(subparsers)`` function in :data:`SUBCOMMANDS`; another module adds its own by appending
 to that list (or calling :func:`register`) before :func:`main` runs. A subcommand's handler returns
@@ -36,7 +37,7 @@ def _run_products(args) -> int:
     from .products import builtin_products, load_product
 
     rows = []
-    for name in builtin_products():
+    for name in builtin_products() + list(args.folders):
         p = load_product(name)
         rows.append({"name": p.name, "folder": str(p.folder), "description": p.description,
                      "stages": [s.name for s in p.stages], "models": list(p.models.names)})
@@ -51,7 +52,8 @@ def _run_products(args) -> int:
 
 
 def add_products(sub) -> None:
-    p = sub.add_parser("products", help="list the built-in products")
+    p = sub.add_parser("products", help="list the built-in products (and the product folders given)")
+    p.add_argument("folders", nargs="*", metavar="DIR", help="product folders to list after the built-ins")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=_run_products)
 
@@ -188,7 +190,7 @@ def _discover() -> None:
     ``cli_plan.py`` exposing ``add_plan``), so that adding a file is enough."""
     import importlib
 
-    for modname, fn in (("cli_plan", "add_plan"),):
+    for modname, fn in (("cli_plan", "add_plan"), ("cli_check", "add_check")):
         try:
             mod = importlib.import_module(f"{__package__}.{modname}")
         except ModuleNotFoundError as exc:

@@ -305,7 +305,7 @@ class PlannerNode(Node):
         if lay is None:
             response.available = False
             response.message = "no layout has been planned yet"
-        elif request.product and request.product != lay.get("product"):
+        elif request.product and not self._layout_is_for(lay, request.product):
             response.available = False
             response.message = f"the latest layout is for {lay.get('product')!r}, not {request.product!r}"
         else:
@@ -314,6 +314,17 @@ class PlannerNode(Node):
             response.message = "latest planned layout"
         return response
 
+
+    def _layout_is_for(self, layout: Dict[str, Any], ref: str) -> bool:
+        """Whether ``ref`` (a GetLayout request's product) names the layout's product: the same
+        text, the product's name, or a folder or file resolving to the same product file."""
+        held = str(layout.get("product", ""))
+        if ref == held:
+            return True
+        try:
+            return bool(held) and self._evaluators.get(held).product.refers_to(ref)
+        except Exception:  # noqa: BLE001 - a product that no longer loads names nothing
+            return False
 
     def destroy_node(self):
         self._stop.set()

@@ -12,6 +12,7 @@ Example:
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
@@ -26,6 +27,8 @@ from .schema import ProductSpec
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "builtin"
 PRODUCT_FILES = ("product.yaml", "product.yml", "product.json")
+#: CAD files read through trimesh + cascadio (OpenCASCADE; any length unit, converted to metres)
+STEP_SUFFIXES = (".step", ".stp")
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,8 @@ class Stage:
     operations: Tuple[Operation, ...]
     vertices: np.ndarray = field(repr=False)
     faces: np.ndarray = field(repr=False)
+    #: the fields computed from the closed mesh instead of read (``("mass_kg", "cog_m")``, ...)
+    computed: Tuple[str, ...] = ()
 
 
 @dataclass
@@ -99,6 +104,24 @@ class Product:
     def n_stages(self) -> int:
         return len(self.stages)
 
+    def refers_to(self, name_or_path: Union[str, Path]) -> bool:
+        """Whether ``name_or_path`` names this product: its ``name``, or a folder or product file
+        that resolves to the file it was loaded from (so a user's folder works wherever a name does)."""
+        ref = str(name_or_path).strip()
+        if not ref:
+            return False
+        if ref == self.name:
+            return True
+        try:
+            return resolve_product_file(ref).resolve() == self.source.resolve()
+        except ProductError:
+            return False
+
+    def slug(self) -> str:
+        """The product's name as a plain file or directory name (bag names, output folders):
+        characters other than letters, digits, ``-`` and ``_`` become ``_``."""
+        return re.sub(r"[^A-Za-z0-9_-]+", "_", self.name).strip("_") or "product"
+
     def identity(self) -> str:
         """A key that changes when the product file or one of its meshes changes (for caches)."""
         parts = [str(self.source), str(self.source.stat().st_mtime_ns)]
@@ -118,9 +141,12 @@ def resolve_product_file(name_or_path: Union[str, Path]) -> Path:
     if p.is_file():
         return p
     if p.is_dir():
-        for f in PRODUCT_FILES:
-            if (p / f).is_file():
-                return p / f
+        found = [p / f for f in PRODUCT_FILES if (p / f).is_file()]
+        if len(found) > 1:
+            raise ProductError(f"{p}: product folder has {' and '.join(f.name for f in found)}: keep one "
+                               "(which one is meant is ambiguous)")
+        if found:
+            return found[0]
         raise ProductError(f"{p}: product folder has no {' / '.join(PRODUCT_FILES)}")
     b = BUILTIN_DIR / str(name_or_path)
     if str(name_or_path) and "/" not in str(name_or_path) and b.is_dir():
@@ -152,8 +178,17 @@ def _load_mesh(path: Path, where: str) -> Tuple[np.ndarray, np.ndarray]:
 
     if not path.is_file():
         raise ProductError(f"{where}: mesh file not found: {path}")
+    step = path.suffix.lower() in STEP_SUFFIXES
+    if step:
+        try:
+            import cascadio  # noqa: F401 - trimesh's STEP reader
+        except ImportError:
+            raise ProductError(f"{where}: {path}: STEP meshes need the package cascadio (pinned in "
+                               "requirements.txt; run `make setup`), or export the stage as STL/OBJ/PLY") from None
     try:
         mesh = trimesh.load(str(path), force="mesh", process=False)
+        if step:   # OpenCASCADE tessellates face by face: join the faces' shared vertices
+            mesh.merge_vertices()
     except Exception as exc:  # noqa: BLE001 - trimesh raises many types for bad files
         raise ProductError(f"{where}: cannot read mesh {path}: {exc}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
@@ -165,6 +200,26 @@ def _load_mesh(path: Path, where: str) -> Tuple[np.ndarray, np.ndarray]:
     if ext.max() > 5.0:
         raise ProductError(f"{where}: mesh {path} spans {ext.max():.3g} m; meshes must be in metres (SI)")
     return v, np.asarray(mesh.faces, dtype=np.int64)
+
+
+def _mass_properties(st, v: np.ndarray, f: np.ndarray, where: str) -> Tuple[float, np.ndarray, Tuple[str, ...]]:
+    """The stage's mass [kg] and CoG [m] as written, or computed from its closed mesh (uniform
+    density) where the product asks for it: ``density_kg_m3`` instead of ``mass_kg``, no ``cog_m``."""
+    computed = tuple(k for k, missing in (("mass_kg", st.mass_kg is None), ("cog_m", st.cog_m is None)) if missing)
+    if not computed:
+        return float(st.mass_kg), np.array(st.cog_m, float), ()
+    import trimesh
+
+    mesh = trimesh.Trimesh(v, f, process=True)
+    asked = "density_kg_m3" if st.mass_kg is None else "cog_m"
+    if not mesh.is_watertight or abs(mesh.volume) <= 0:
+        raise ProductError(f"{where}.{asked}: {'left out' if asked == 'cog_m' else st.density_kg_m3}: computing "
+                           f"{' and '.join(computed)} needs a closed (watertight) stage mesh; {st.mesh} is open")
+    if mesh.volume < 0:
+        mesh.invert()
+    mass = float(st.mass_kg) if st.mass_kg is not None else float(st.density_kg_m3) * float(mesh.volume)
+    cog = np.array(st.cog_m, float) if st.cog_m is not None else np.asarray(mesh.center_mass, float)
+    return mass, cog, computed
 
 
 def load_product(name_or_path: Union[str, Path]) -> Product:
@@ -202,5 +257,6 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
             point = op.grip_point_m if op.type == COMPONENT_REMOVAL else op.point_m
             ops.append(Operation(op.type, op.name, np.array(point, float), np.array(op.force_n, float),
                                  float(op.torque_nm), getattr(op, "component", "")))
-        stages.append(Stage(i, st.name, mesh_path, float(st.mass_kg), np.array(st.cog_m, float), tuple(ops), v, f))
+        mass, cog, computed = _mass_properties(st, v, f, f"{path}: stages.{i}")
+        stages.append(Stage(i, st.name, mesh_path, mass, cog, tuple(ops), v, f, computed))
     return Product(spec.name, spec.description, folder, path, models, dict(spec.evaluator), stages, spec)

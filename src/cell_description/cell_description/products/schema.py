@@ -8,7 +8,7 @@ messages that name the file, the field and the value.
 overriding values, as before the catalogue existed)."""
 from __future__ import annotations
 
-from typing import Annotated, Any, Dict, List, Literal, Union
+from typing import Annotated, Any, Dict, List, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -69,9 +69,20 @@ class StageSpec(_Strict):
 
     name: str = Field(min_length=1)
     mesh: str = Field(min_length=1)
-    mass_kg: float = Field(gt=0, allow_inf_nan=False)
-    cog_m: Vec3
+    mass_kg: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False)
+    #: instead of ``mass_kg``: a uniform density [kg/m^3] of the closed stage mesh (mass = density x volume)
+    density_kg_m3: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False)
+    #: left out: the centroid of the closed stage mesh (uniform density), reported as computed
+    cog_m: Optional[Vec3] = None
     operations: List[Operation] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _one_mass(self):
+        if (self.mass_kg is None) == (self.density_kg_m3 is None):
+            raise ValueError("give exactly one of mass_kg (the stage's total mass) and density_kg_m3 "
+                             f"(computed from the closed mesh), got mass_kg={self.mass_kg}, "
+                             f"density_kg_m3={self.density_kg_m3}")
+        return self
 
     @field_validator("mesh")
     @classmethod
