@@ -40,3 +40,4 @@ def test_quick_demo_runs_a_product_folder_end_to_end(tmp_path):
     text = (out / "report.md").read_text()
     assert text.startswith("# Demo report: ring_with_block")
     assert "| 2 (block_removed) |" in text and "tab:operational_load_margin" in text
+    assert "predicted directional limits not available" not in proc.stdout   # loaded from the folder

@@ -246,7 +246,9 @@ def predicted_limits(product: str, layout: dict) -> dict:
 
 
 def write_report(out: Path, product: str, layout: dict, statuses: list, support_log: list,
-                 report, bag: Path, plots: list) -> Path:
+                 report, bag: Path, plots: list, product_ref: str = "") -> Path:
+    """``product`` is the product's name (the analysis' key); ``product_ref`` what the demo was
+    given to load it (a built-in name or a folder; default: ``product``)."""
     from cell_analysis import paper_peaks_path, render_report, report_from_peaks
 
     paper = report_from_peaks(paper_peaks_path()).to_dict()["objects"].get(product, {})
@@ -269,7 +271,7 @@ def write_report(out: Path, product: str, layout: dict, statuses: list, support_
             losses.setdefault(e["stage"], []).append(str(e["reason"]))
     lines += [f"- stage {s}: lost {len(r)} times ({', '.join(f'{k} x{r.count(k)}' for k in sorted(set(r)))})"
               for s, r in sorted(losses.items())] or ["- support was never lost"]
-    pred = predicted_limits(product, layout)
+    pred = predicted_limits(product_ref or product, layout)
     lines += ["", "## Directional peaks: twin beside the paper (Table tab:directional_limits)", "",
               "Model: the planner's predicted limit at stage 0 (|ΔF| for x/y/z, |ΔM| for a/b/c; "
               "slip on, capacity F_suc).", "",
@@ -383,7 +385,8 @@ def _run(argv=None) -> int:
     (out / "margins.json").write_text(report.to_json())
     plots = write_plots(report, out / "plots")
     print(render_report(report))
-    path = write_report(out, product.name, layout, statuses, support_log, report, bag, plots)
+    path = write_report(out, product.name, layout, statuses, support_log, report, bag, plots,
+                        product_ref=args.product)
     log(f"report: {path}; plots in {out / 'plots'}; total {time.monotonic() - t0:.0f} s")
     return 0
 

@@ -101,3 +101,20 @@ def test_mass_properties_need_one_mass_and_a_closed_mesh(tmp_path):
     m.export(folder / "meshes" / "ring.stl")
     with pytest.raises(ProductError, match="stages.2.cog_m: left out: .*closed"):
         _edit(folder, lambda d: d["stages"][2].pop("cog_m"))
+
+
+def test_step_meshes_load_in_metres_or_name_the_missing_reader(tmp_path):
+    """STEP (here millimetres, as CAD exports) loads through trimesh + cascadio, converted to
+    metres; without cascadio the error names the package and the field."""
+    folder = write_ring_product(tmp_path / "r", mesh_format="step")
+    try:
+        import cascadio  # noqa: F401
+    except ImportError:
+        with pytest.raises(ProductError, match=r"stages.0.mesh: .*body.step: STEP meshes need the package cascadio"):
+            load_product(folder)
+        return
+    p = load_product(folder)
+    stl = load_product(write_ring_product(tmp_path / "s"))
+    for a, b in zip(p.stages, stl.stages):
+        assert np.ptp(a.vertices, axis=0) == pytest.approx(np.ptp(b.vertices, axis=0), abs=1e-6)
+    assert check_product(p) == [] and all(stage_geometry(s).watertight for s in p.stages)

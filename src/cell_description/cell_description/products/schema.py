@@ -87,8 +87,8 @@ class StageSpec(_Strict):
     @field_validator("mesh")
     @classmethod
     def _mesh_ext(cls, v):
-        if not v.lower().endswith((".stl", ".obj", ".ply")):
-            raise ValueError("mesh must be an .stl, .obj or .ply file")
+        if not v.lower().endswith((".stl", ".obj", ".ply", ".step", ".stp")):
+            raise ValueError("mesh must be an .stl, .obj, .ply or .step/.stp file")
         return v
 
 
