@@ -62,6 +62,9 @@ def test_every_request_is_answered_with_its_stamp(procs, ros_probe):
     assert "this cell runs 'screwdriver', not 'shaver'" in ask("shaver", 0, 11)[-1].message
     bad = ask("screwdriver", 9, 12)[0]
     assert bad.state == "rejected" and "9" in bad.message
+    from cell_description.products import BUILTIN_DIR
+    by_folder = ask(str(BUILTIN_DIR / "screwdriver"), 9, 14)[0]   # the folder names the product too:
+    assert by_folder.state == "rejected" and "this cell runs" not in by_folder.message   # only stage 9 is wrong
     first = ask("screwdriver", 3, 13)            # stage 3 of the quick protocol has no trial
     assert first[0].state == "accepted"
     end = time.monotonic() + 15

@@ -17,7 +17,7 @@ from .errors import FixturePlannerError
 
 
 def _vec(v, scale=1000.0, unit="mm") -> str:
-    return "[" + ", ".join(f"{x * scale:.1f}" for x in np.asarray(v, float)) + f"] {unit}"
+    return "[" + ", ".join(f"{round(x * scale, 1) + 0.0:.1f}" for x in np.asarray(v, float)) + f"] {unit}"
 
 
 def candidate_areas(ev):

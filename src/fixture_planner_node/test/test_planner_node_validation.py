@@ -48,7 +48,10 @@ def test_every_bad_plan_goal_field_is_refused_with_its_reason_then_a_good_goal_p
         ({"weights": "J99"}, "weights = 'J99': must be one of the objective presets J1"),
     ]
     goals = [dict(good, **fields) for fields, _ in bad] + [good]
-    client = procs.python(PEER, "goals", json.dumps(goals), json.dumps(["shaver\x01", "", "shaver"]), name="client")
+    from cell_description.products import BUILTIN_DIR
+    folder = str(BUILTIN_DIR / "shaver")                       # the folder names the product as well
+    requests = ["shaver\x01", "", "shaver", folder, folder + "/product.yaml", "screwdriver"]
+    client = procs.python(PEER, "goals", json.dumps(goals), json.dumps(requests), name="client")
     rep = _report(client, 240)
     assert len(rep["goals"]) == len(goals)
     for (fields, reason), got in zip(bad, rep["goals"]):
@@ -68,6 +71,8 @@ def test_every_bad_plan_goal_field_is_refused_with_its_reason_then_a_good_goal_p
     assert not req["shaver\x01"]["available"]
     assert req["shaver\x01"]["message"].startswith("invalid request: product = 'shaver\\x01': must not contain")
     assert req[""]["available"] and req["shaver"]["available"]
+    assert req[folder]["available"] and req[folder + "/product.yaml"]["available"]
+    assert not req["screwdriver"]["available"]
     assert node.popen.poll() is None and "Traceback" not in text
 
 
