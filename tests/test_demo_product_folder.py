@@ -35,7 +35,9 @@ def test_quick_demo_runs_a_product_folder_end_to_end(tmp_path):
     report = full["objects"]["ring_with_block"]
     if not failed:
         assert set(report["operations"]) == {"removal", "block pull"}
-    assert {t["stage"] for t in full["trials"] if t["name"] == "block pull"} == {1}
+    # the pull's markers carry its stage (an empty set only where that trial failed on timing)
+    assert {t["stage"] for t in full["trials"] if t["name"] == "block pull"} == (
+        set() if any("block pull" in line for line in failed) else {1})
     assert all(v["mean"] > 0 for v in report["margins"].values())
     text = (out / "report.md").read_text()
     assert text.startswith("# Demo report: ring_with_block")
