@@ -81,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     stage = sub.add_parser("stage", help="trigger one disassembly stage")
     stage.add_argument("stage", type=int, help="0-based stage index")
-    stage.add_argument("--object", default="screwdriver", help="product name (default: screwdriver)")
+    stage.add_argument("--object", default="screwdriver",
+                       help="the product: its name or its folder (default: screwdriver)")
     stage.add_argument("--wait-s", type=float, default=10.0,
                        help="how long to wait for the sequencer's answer [s]")
     setup = sub.add_parser("fixture-setup", help="arm the fixture, apply the latched layout, grip")

@@ -70,7 +70,8 @@ def _run_check(args) -> int:
             print(f"stage {r['index']} {r['name']}: mass {r['mass_kg']:.4g} kg{mark['mass_kg']}, "
                   f"CoG {_vec(r['cog_m'])}{mark['cog_m']}")
             print(f"  mesh {r['mesh']}: extents {_vec(r['extents_m'])}, {closed}")
-            print("  candidate area: " + ", ".join(f"{k} {v * 1e4:.1f} cm^2" for k, v in r["candidate_area_m2"].items()))
+            areas_cm2 = (f"{k} {v * 1e4:.1f} cm^2" for k, v in r["candidate_area_m2"].items())
+            print("  candidate area: " + ", ".join(areas_cm2))
             for op in r["operations"]:
                 print(f"  {op['type']} {op['name']!r} at {_vec(op['point_m'])}, force {op['force_n']} N, "
                       f"torque {op['torque_nm']:g} N*m")
