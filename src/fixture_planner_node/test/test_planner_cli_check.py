@@ -2,6 +2,7 @@
 (schema or plausibility) exit 2 naming file, field and value; warnings alone exit 0."""
 import json
 
+import pytest
 import yaml
 
 from cell_description.products.testing import write_ring_product
@@ -44,3 +45,25 @@ def test_products_lists_folders_given(tmp_path, capsys):
     assert main(["products", str(folder), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert [r["name"] for r in rows] == ["screwdriver", "shaver", "ring_with_block"]
+
+
+@pytest.mark.parametrize("fmt", ["obj", "ply"])
+def test_check_takes_every_mesh_format(tmp_path, capsys, fmt):
+    folder = write_ring_product(tmp_path / "ring", mesh_format=fmt)
+    assert main(["check", str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert f"meshes/ring.{fmt}: extents [140.0, 140.0, 30.0] mm, closed" in out
+
+
+def test_check_warns_on_an_open_mesh_and_exits_0(tmp_path, capsys):
+    import numpy as np
+    import trimesh
+
+    folder = write_ring_product(tmp_path / "ring")
+    m = trimesh.load(folder / "meshes" / "ring.stl")
+    m.update_faces(np.arange(len(m.faces)) != 0)
+    m.export(folder / "meshes" / "ring.stl")
+    assert main(["check", str(folder)]) == 0
+    cap = capsys.readouterr()
+    assert "OPEN (not watertight)" in cap.out and "0 error(s), 1 warning(s)" in cap.out
+    assert "warning: open_mesh:" in cap.err and "stages.2.mesh" in cap.err
