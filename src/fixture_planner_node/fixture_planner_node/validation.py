@@ -176,7 +176,8 @@ def check_layout_fits(layout, evaluator) -> None:
     src = layout.source
     name = layout.extra.get("product")
     product = evaluator.product
-    if name is not None and str(name) != product.name and Path(str(name)).name != product.name:
+    if name is not None and str(name) != product.name and Path(str(name)).name != product.name \
+            and not product.refers_to(str(name)):          # the product's folder or file names it too
         raise LayoutError(f"{src}: product: the layout is for {name!r}, the node's product is {product.name!r}")
     models = layout.model_indices(evaluator.models.names)
     report = evaluator.evaluate_layout(layout.positions, models, hand_ids=layout.ids)

@@ -1,6 +1,7 @@
 """The planner's goal, request and parameter validators (plain library, no rclpy) and the
 start-up guard's helpers."""
 import math
+import shutil
 
 import pytest
 
@@ -96,6 +97,11 @@ def test_a_layout_file_must_fit_its_product(tmp_path):
     check_layout_fits(example, ev)                                   # the packaged example fits
     with pytest.raises(LayoutError, match=r"product: the layout is for 'screwdriver', the node's product is 'shaver'"):
         check_layout_fits(read_layout(Path(__file__).parents[1] / "examples" / "screwdriver_layout.json"), ev)
+    from cell_description.products import BUILTIN_DIR
+    renamed = shutil.copytree(BUILTIN_DIR / "shaver", tmp_path / "my_shaver")   # a folder of another name
+    by_folder = layout_from_dict({"hands": example.to_dict()["hands"], "product": str(renamed / "product.yaml")},
+                                 "lay.json")
+    check_layout_fits(by_folder, load_evaluator(renamed))           # its folder or file names the product
     hands = example.to_dict()["hands"]
     hands[1]["model"] = "SGB77"
     with pytest.raises(LayoutError, match=r"hands.1.model: unknown balloon-hand model 'SGB77'"):
