@@ -52,40 +52,24 @@ WRENCH_STAMPED_DEF = "\n".join([
     "float64 z",
 ]) + "\n"
 
-TRIAL_MARKER_DEF = "\n".join([
-    "std_msgs/Header header",
-    "string object",
-    "string kind",
-    "string name",
-    "uint32 trial",
-    "bool active",
-    _LINE,
-    "MSG: std_msgs/Header",
-    "builtin_interfaces/Time stamp",
-    "string frame_id",
-    _LINE,
-    "MSG: builtin_interfaces/Time",
-    "int32 sec",
-    "uint32 nanosec",
-]) + "\n"
+def _trial_marker_def(with_stage: bool) -> str:
+    """TrialMarker's ros2msg text as rosbag2 embeds it: before ``uint8 stage`` was appended, or after."""
+    fields = ["std_msgs/Header header", "string object", "string kind", "string name", "uint32 trial",
+              "bool active"] + (["uint8 stage"] if with_stage else [])
+    return "\n".join(fields + [
+        _LINE,
+        "MSG: std_msgs/Header",
+        "builtin_interfaces/Time stamp",
+        "string frame_id",
+        _LINE,
+        "MSG: builtin_interfaces/Time",
+        "int32 sec",
+        "uint32 nanosec",
+    ]) + "\n"
 
-TRIAL_MARKER_STAGE_DEF = "\n".join([
-    "std_msgs/Header header",
-    "string object",
-    "string kind",
-    "string name",
-    "uint32 trial",
-    "bool active",
-    "uint8 stage",
-    _LINE,
-    "MSG: std_msgs/Header",
-    "builtin_interfaces/Time stamp",
-    "string frame_id",
-    _LINE,
-    "MSG: builtin_interfaces/Time",
-    "int32 sec",
-    "uint32 nanosec",
-]) + "\n"
+
+TRIAL_MARKER_DEF = _trial_marker_def(with_stage=False)
+TRIAL_MARKER_STAGE_DEF = _trial_marker_def(with_stage=True)
 
 _QOS_RELIABLE = yaml.safe_dump([{
     "history": 1, "depth": 1000, "reliability": 1, "durability": 2,
