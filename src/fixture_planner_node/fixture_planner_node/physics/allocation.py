@@ -242,7 +242,7 @@ def contact_demands(P: np.ndarray, dx: np.ndarray, dy: np.ndarray, active: np.nd
 
     Returns:
         dict of (N, Cc, L, ...) arrays: ``f`` point forces [N], ``force_ok`` (the allocation holds
-        in tension and bending), ``tension_ok``, ``use_disc`` (the discs carry bending),
+        in tension and bending), ``use_disc`` (the discs carry bending),
         ``bending`` / ``bending_cap`` per hand [N*m], ``moments`` (..., 3, 2) [N*m].
     """
     act_b = np.broadcast_to(active[:, None, :], dx.shape)
@@ -259,7 +259,7 @@ def contact_demands(P: np.ndarray, dx: np.ndarray, dy: np.ndarray, active: np.nd
     disc_ok = disc_tension & (at_most(bending, cap) | ~active[:, None, None, :]).all(axis=-1)
     use_disc = ~point_ok
     return dict(f=np.where(use_disc[..., None], f_disc, f_pt), force_ok=point_ok | disc_ok,
-                tension_ok=np.where(use_disc, disc_tension, True), use_disc=use_disc,
+                use_disc=use_disc,
                 bending=np.where(use_disc[..., None], bending, 0.0),
                 bending_cap=np.where(use_disc[..., None], cap, np.inf),
                 moments=np.where(use_disc[..., None, None], moments, 0.0))

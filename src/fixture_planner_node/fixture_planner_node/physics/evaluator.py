@@ -350,7 +350,7 @@ class Evaluator:
         if detail:
             out.update(dict(idx=idx, dist=dist, cov=cov, collide=collide, gaps=gaps, edge_ok=edge_ok, enough=enough,
                             margin=margin, area=area, tip_ok=tip_ok, f=f, mu=(-st.t_op[None, :, None] / n_div[:, None, None]) * act_f[:, None, :] + 0.0,
-                            force_ok=force_ok, slip_ok=slip_ok, tension_ok=alloc["tension_ok"], bending=alloc["bending"],
+                            force_ok=force_ok, slip_ok=slip_ok, bending=alloc["bending"],
                             bending_cap=alloc["bending_cap"], moments=alloc["moments"], use_disc=alloc["use_disc"], torsion_ok=torsion_ok, f_cap=f_cap, t_cap=t_cap, i_force=i_force,
                             p_red=p_red, red=red, u_margin=u_margin, u_area=u_area, B=B, comps=comps, shortfall=shortfall,
                             op_fail=op_fail, mean_margin=mean_margin, r_suc=r_suc, r_phy=r_phy))
@@ -365,7 +365,7 @@ class Evaluator:
         part = allocation.contact_demands(P, d[..., 0], d[..., 1], active, r_suc[rows], f_cap[rows], w)
         if len(rows) == N:
             return part
-        fill = dict(f=0.0, force_ok=False, tension_ok=False, use_disc=False, bending=0.0, bending_cap=np.inf,
+        fill = dict(f=0.0, force_ok=False, use_disc=False, bending=0.0, bending_cap=np.inf,
                     moments=0.0)
         out = {}
         for key, value in part.items():
