@@ -43,16 +43,22 @@ GEOMETRY_ENV = "IIWA_CELL_GEOMETRY"
 IIWA_URDF = Path(__file__).resolve().parent / "urdf" / "iiwa14.urdf"
 
 
-def config_dir() -> Path:
-    """The installed ``share/cell_description/config`` if present, else the source tree's ``config/``."""
+def package_config_dir(package: str, marker: str, source_dir: Path) -> Path:
+    """A package's ``share/<package>/config`` where colcon installed it (it holds ``marker``),
+    else ``source_dir``, the source tree's ``config/`` (an editable install, the tests)."""
     try:
         from ament_index_python.packages import get_package_share_directory
-        share = Path(get_package_share_directory(PACKAGE)) / "config"
-        if (share / "cell_geometry.yaml").is_file():
+        share = Path(get_package_share_directory(package)) / "config"
+        if (share / marker).is_file():
             return share
     except Exception:  # noqa: BLE001 - not installed by colcon: fall back to the source tree
         pass
-    return Path(__file__).resolve().parents[1] / "config"
+    return source_dir
+
+
+def config_dir() -> Path:
+    """The installed ``share/cell_description/config`` if present, else the source tree's ``config/``."""
+    return package_config_dir(PACKAGE, "cell_geometry.yaml", Path(__file__).resolve().parents[1] / "config")
 
 
 def default_cell_geometry_path() -> Path:

@@ -32,14 +32,7 @@ REQUIRED_FRAMES = description.REQUIRED_FRAMES
 
 def config_dir() -> Path:
     """The installed ``share/iiwa_bridge/config`` if present, else the source tree's ``config/``."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        share = Path(get_package_share_directory(PACKAGE)) / "config"
-        if (share / "iiwa_bridge.yaml").is_file():
-            return share
-    except Exception:  # noqa: BLE001 - not installed by colcon: fall back to the source tree
-        pass
-    return Path(__file__).resolve().parents[1] / "config"
+    return description.package_config_dir(PACKAGE, "iiwa_bridge.yaml", Path(__file__).resolve().parents[1] / "config")
 
 
 def default_cell_geometry_path() -> Path:
