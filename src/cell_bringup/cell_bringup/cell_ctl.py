@@ -1,6 +1,7 @@
 """cell-ctl: operator commands for a running cell, from a terminal.
 
     cell-ctl stage N [--object NAME] [--wait-s 10]   request a stage; wait for the sequencer's answer
+                                                   (no --object: whatever product the cell runs)
     cell-ctl fixture-setup [--wait-s 60]           arm the fixture, apply the latched layout, grip
 
 It publishes what `ros2 topic pub --once /cell/stage fixture_msgs/msg/StageRequest
@@ -18,6 +19,10 @@ import argparse
 import signal
 import sys
 import threading
+
+
+def _stage_of(obj: str, stage: int) -> str:
+    return f"stage {stage} of {obj!r}" if obj else f"stage {stage}"
 
 
 def publish_stage(obj: str, stage: int, wait_s: float, stop: threading.Event | None = None) -> int:
@@ -39,12 +44,12 @@ def publish_stage(obj: str, stage: int, wait_s: float, stop: threading.Event | N
         try:
             requester.request(obj, stage, timeout_s=wait_s, stop=stop)
         except StageRejected as exc:
-            print(f"cell-ctl: stage {stage} of {obj!r} rejected: {exc}", file=sys.stderr)
+            print(f"cell-ctl: {_stage_of(obj, stage)} rejected: {exc}", file=sys.stderr)
             return 1
         except TimeoutError as exc:
             print(f"cell-ctl: {exc}", file=sys.stderr)
             return 1
-        print(f"cell-ctl: stage {stage} of {obj!r} accepted; progress on /cell/stage_status")
+        print(f"cell-ctl: {_stage_of(obj, stage)} accepted; progress on /cell/stage_status")
         return 0
     finally:
         # the spinning thread must have left rclpy before anything is destroyed, or the process
@@ -81,8 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     stage = sub.add_parser("stage", help="trigger one disassembly stage")
     stage.add_argument("stage", type=int, help="0-based stage index")
-    stage.add_argument("--object", default="screwdriver",
-                       help="the product: its name or its folder (default: screwdriver)")
+    stage.add_argument("--object", default="",
+                       help="the product: its name or its folder; the sequencer refuses a stage of "
+                            "another product (default: none named, the product the cell runs)")
     stage.add_argument("--wait-s", type=float, default=10.0,
                        help="how long to wait for the sequencer's answer [s]")
     setup = sub.add_parser("fixture-setup", help="arm the fixture, apply the latched layout, grip")

@@ -42,7 +42,8 @@ def test_cell_ctl_repeats_a_request_that_got_no_answer(procs):
     listener = procs.python("-c", SEQUENCER_STANDIN, "2", name="listener")
     listener.wait_for_line("LISTENING", 30)
     ctl = procs.python("-m", "cell_bringup.cell_ctl", "stage", "2", name="cell-ctl")
-    assert json.loads(listener.wait_for_line(r"^GOT (.*)$", 30).group(1)) == [["screwdriver", 2]] * 3
+    # no --object: the request names no product, so the sequencer takes it for the one it runs
+    assert json.loads(listener.wait_for_line(r"^GOT (.*)$", 30).group(1)) == [["", 2]] * 3
     assert ctl.popen.wait(20) == 0
 
 

@@ -65,6 +65,8 @@ def test_every_request_is_answered_with_its_stamp(procs, ros_probe):
     from cell_description.products import BUILTIN_DIR
     by_folder = ask(str(BUILTIN_DIR / "screwdriver"), 9, 14)[0]   # the folder names the product too:
     assert by_folder.state == "rejected" and "this cell runs" not in by_folder.message   # only stage 9 is wrong
+    unnamed = ask("", 9, 15)[0]                  # no product named (cell-ctl's default): the cell's own
+    assert unnamed.state == "rejected" and "this cell runs" not in unnamed.message
     first = ask("screwdriver", 3, 13)            # stage 3 of the quick protocol has no trial
     assert first[0].state == "accepted"
     end = time.monotonic() + 15
