@@ -23,6 +23,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ApplyLayout.action"
   "action/Grip.action"
   "action/RunOperation.action"
+  "action/RepairLayout.action"
   DEPENDENCIES std_msgs geometry_msgs builtin_interfaces
 )
 

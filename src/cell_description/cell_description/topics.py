@@ -55,6 +55,8 @@ JOINT_STATES = "joint_states"
 PLANNER_PLAN = "planner/plan"
 #: fixture_msgs/srv/GetLayout
 PLANNER_GET_LAYOUT = "planner/get_layout"
+#: fixture_msgs/action/RepairLayout
+PLANNER_REPAIR = "planner/repair"
 
 # ---------------------------------------------------------------- the sequencer and the twin
 #: fixture_msgs/msg/TrialMarker: trial boundaries
