@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FixtureState.msg"
   "msg/FixtureFault.msg"
   "msg/StageStatus.msg"
+  "msg/PayloadEstimate.msg"
   "srv/GetLayout.srv"
   "srv/Reposition.srv"
   "action/PlanLayout.action"
