@@ -3,13 +3,14 @@
 SHELL := /bin/bash
 PY := .venv/bin/python
 QUICK ?= 0
-PRODUCT ?= screwdriver
+PRODUCT ?=
+SCENARIO ?=
 
 setup:
 	@tools/setup.sh
 
 demo: setup
-	@tools/isolated $(PY) -m cell_bringup.demo --product "$(PRODUCT)" $(if $(filter 1,$(QUICK)),--quick,)
+	@tools/isolated $(PY) -m cell_bringup.demo $(if $(PRODUCT),--product "$(PRODUCT)",) $(if $(filter 1,$(QUICK)),--quick,) $(if $(SCENARIO),--scenario "$(SCENARIO)",)
 
 test: setup
 	@tools/run_tests.sh $(ARGS)

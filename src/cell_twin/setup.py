@@ -13,7 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     include_package_data=True,
-    package_data={package_name: ["data/*.yaml"]},
+    package_data={package_name: ["data/*.yaml", "data/scenarios/*.yaml"]},
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="Disassembly cell team",

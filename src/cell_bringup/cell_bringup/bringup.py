@@ -1,7 +1,7 @@
 """cell-bringup: start every node of the simulated cell as its own process, as a user would with
 `ros2 run PKG EXE` in separate terminals, plus the simulated world (the `cell_twin` node).
 
-    cell-bringup [--product screwdriver] [--layout LAYOUT.json] [--run-dir out/cell] [--quick]
+    cell-bringup [--product screwdriver] [--layout LAYOUT.json] [--run-dir out/cell] [--quick] [--scenario S.yaml]
 
 Each process logs to RUN_DIR/logs/<name>.log; the command runs until Ctrl-C, then stops every
 process it started (SIGINT first: each node's clean shutdown; the recorder closes its bag).
@@ -82,12 +82,15 @@ class CellBringup:
     exclude: tuple = ()          # node names not to start (e.g. one run by hand in a terminal)
     # the bridge's dotted parameters (`-p limits.max_force_n:=...`); see node_specs.SIM_BRIDGE_PARAMS
     bridge_params: dict = field(default_factory=lambda: dict(SIM_BRIDGE_PARAMS))
+    # the cell_twin node's own parameters, e.g. scenario_file (the twin's truth: no other node's)
+    twin_params: dict = field(default_factory=dict)
     processes: list[NodeProcess] = field(default_factory=list)
 
     def plan(self) -> list[NodeProcess]:
         port = 41000 + os.getpid() % 500
         specs = sim_cell(self.product, self.run_dir / "dev", port, self.bags_dir.resolve(), self.bag_name,
-                         self.layout_file, self.quick, self.bridge_params, self.sequencer_params)
+                         self.layout_file, self.quick, self.bridge_params, self.sequencer_params,
+                         self.twin_params)
         logs = self.run_dir / "logs"
         return [NodeProcess(s.name, [executable(s.package, s.executable), *ros_args(s.params)],
                             logs / f"{s.name}.log", s.nice) for s in specs if s.name not in self.exclude]
@@ -164,8 +167,12 @@ def main(argv=None) -> int:
     parser.add_argument("--run-dir", type=Path, default=Path("out/cell"))
     parser.add_argument("--bag-name", default=time.strftime("cell_%Y%m%d_%H%M%S"))
     parser.add_argument("--quick", action="store_true", help="the short protocol (fewer trials)")
+    parser.add_argument("--scenario", type=Path, help="discrepancy scenario YAML for the twin only "
+                        "(cell_twin.scenario)")
     args = parser.parse_args(argv)
-    cell = CellBringup(args.product, args.run_dir, args.layout, args.bag_name, quick=args.quick)
+    twin = {"scenario_file": str(args.scenario.resolve())} if args.scenario else {}
+    cell = CellBringup(args.product, args.run_dir, args.layout, args.bag_name, quick=args.quick,
+                       twin_params=twin)
     try:
         cell.start()
         print(f"cell-bringup: {len(cell.processes)} processes up, logs in {args.run_dir / 'logs'}; "

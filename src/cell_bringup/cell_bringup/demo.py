@@ -1,6 +1,7 @@
 """The main job on the simulated cell: plan, fixture, disassemble, record, analyse.
 
     python -m cell_bringup.demo [--product screwdriver|shaver|PRODUCT_DIR] [--quick] [--out out/demo]
+                                [--scenario SCENARIO.yaml]
 
 1. plans the shared layout with `fixture-planner plan` (DDPM + BO);
 2. brings the cell up, every node its own process (cell_bringup.bringup), the planner node
@@ -10,6 +11,10 @@
    while the recorder writes everything to an MCAP bag in bags/;
 5. runs the margin analysis on the bag and writes OUT/report.md: the layout, per-stage quality,
    the margin table, the twin's directional peaks and margins beside the paper's, and the plots.
+
+With ``--scenario`` the twin (and only the twin: its `scenario_file` parameter) plays a product
+that is not what its file says (cell_twin.scenario); the report starts with that truth beside
+the file.
 """
 from __future__ import annotations
 
@@ -245,15 +250,40 @@ def predicted_limits(product: str, layout: dict) -> dict:
         return {}
 
 
+def scenario_lines(truth: dict) -> list[str]:
+    """The report's section on a discrepancy scenario: per stage the twin's truth beside the
+    product file (what the planner planned with), and the weakened seals. ``truth`` is
+    :func:`cell_twin.scenario.truth_table`."""
+    lines = ["## Scenario: the twin's truth beside the product file", "",
+             f"Scenario `{truth['name']}` (`{truth['source']}`)" + (f": {truth['description']}"
+                                                                    if truth.get("description") else "")
+             + ". Only the twin was given it; the planner and the sequencer planned and ran with the file.", "",
+             "| stage | file mass [kg] | true mass [kg] | change | file CoG [mm] | true CoG [mm] | CoG offset [mm] |",
+             "|---|---|---|---|---|---|---|"]
+    for r in truth["stages"]:
+        mm = lambda v: "(" + ", ".join(f"{1000 * x:.1f}" for x in v) + ")"   # noqa: E731
+        off = math.dist(r["cog_m"], r["file_cog_m"]) * 1000
+        lines.append(f"| {r['stage']} ({r['name']}) | {r['file_mass_kg']:.4f} | {r['mass_kg']:.4f} | "
+                     f"{100 * r['mass_change']:+.1f} % | {mm(r['file_cog_m'])} | {mm(r['cog_m'])} | {off:.1f} |")
+    weak = truth.get("weak_hands") or {}
+    lines += [""] + ([f"- hand {h}: seal at {f['force_factor']:g} x F_suc, {f['torque_factor']:g} x T_suc"
+                      for h, f in sorted(weak.items())] or ["- every hand seals as its model says"])
+    return lines + [""]
+
+
 def write_report(out: Path, product: str, layout: dict, statuses: list, support_log: list,
-                 report, bag: Path, plots: list, product_ref: str = "") -> Path:
+                 report, bag: Path, plots: list, product_ref: str = "", scenario_truth: dict | None = None) -> Path:
     """``product`` is the product's name (the analysis' key); ``product_ref`` what the demo was
-    given to load it (a built-in name or a folder; default: ``product``)."""
+    given to load it (a built-in name or a folder; default: ``product``); ``scenario_truth`` the
+    twin's scenario (:func:`cell_twin.scenario.truth_table`), None without one."""
     from cell_analysis import paper_peaks_path, render_report, report_from_peaks
 
     paper = report_from_peaks(paper_peaks_path()).to_dict()["objects"].get(product, {})
     ours = report.to_dict()["objects"].get(product, {})
-    lines = [f"# Demo report: {product}", "", f"Bag: `{bag}`", "", "## Layout", "",
+    lines = [f"# Demo report: {product}", "", f"Bag: `{bag}`", ""]
+    if scenario_truth is not None:
+        lines += scenario_lines(scenario_truth)
+    lines += ["## Layout", "",
              "| hand | model | x [m] | y [m] | z [m] |", "|---|---|---|---|---|"]
     for h in layout["hands"]:
         lines.append(f"| {h['id']} | {h['model']} | " + " | ".join(f"{v:.4f}" for v in h["position"]) + " |")
@@ -320,13 +350,16 @@ def main(argv=None) -> int:
 def _run(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="cell-demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--product", default="screwdriver",
-                        help="a built-in product name or a product folder (default: screwdriver)")
+    parser.add_argument("--product", default=None,
+                        help="a built-in product name or a product folder (default: the scenario's "
+                        "product, else screwdriver)")
     parser.add_argument("--quick", action="store_true", help="small planning budget, short protocol")
     parser.add_argument("--out", type=Path, default=Path("out/demo"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--bags-dir", type=Path, default=ROOT / "bags", help="where the bag is recorded")
     parser.add_argument("--stage-timeout-s", type=float, default=900.0)
+    parser.add_argument("--scenario", type=Path, help="a discrepancy scenario YAML (cell_twin.scenario): "
+                        "the twin's truth, given to the cell_twin node only")
     args = parser.parse_args(argv)
 
     from cell_analysis import analyse_bags, render_report
@@ -338,7 +371,25 @@ def _run(argv=None) -> int:
     t0 = time.monotonic()
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
+    truth, twin_params, scenario = None, {}, None
+    if args.scenario is not None:
+        from cell_twin.errors import CellTwinError
+        from cell_twin.scenario import check_for_product, load_scenario, truth_table
+        try:
+            scenario = load_scenario(args.scenario)
+        except CellTwinError as exc:
+            parser.error(f"--scenario: {exc}")
+    if args.product is None:
+        args.product = scenario.product if scenario is not None else "screwdriver"
     product = load_product(args.product)
+    if scenario is not None:
+        try:
+            check_for_product(scenario, product)
+        except CellTwinError as exc:
+            parser.error(f"--scenario: {exc}")
+        truth = truth_table(scenario, product)       # for the report; the planner never gets it
+        twin_params = {"scenario_file": str(args.scenario.resolve())}
+        log(f"scenario {scenario.name!r} for the twin only: {args.scenario}")
     layout = plan_layout(args.product, out, args.quick, args.seed)
     log("layout: " + ", ".join(f"hand {h['id']} {h['model']} at "
                                f"{[round(v, 4) for v in h['position']]}" for h in layout["hands"]))
@@ -349,7 +400,7 @@ def _run(argv=None) -> int:
     # a plain directory name whatever --product was (a built-in name or a folder path)
     bag_name = time.strftime(f"demo_{product.slug()}_%Y%m%d_%H%M%S")
     cell = CellBringup(args.product, out / "cell", out / "layout.json", bag_name,
-                       bags_dir=args.bags_dir, quick=args.quick)
+                       bags_dir=args.bags_dir, quick=args.quick, twin_params=twin_params)
     client = None
     statuses = []
     try:
@@ -386,7 +437,7 @@ def _run(argv=None) -> int:
     plots = write_plots(report, out / "plots")
     print(render_report(report))
     path = write_report(out, product.name, layout, statuses, support_log, report, bag, plots,
-                        product_ref=args.product)
+                        product_ref=args.product, scenario_truth=truth)
     log(f"report: {path}; plots in {out / 'plots'}; total {time.monotonic() - t0:.0f} s")
     return 0
 

@@ -74,11 +74,15 @@ def _common(product: str, bags_dir: Path | str, bag_name: str, layout_file, sequ
 
 def sim_cell(product: str, dev_dir: Path | str, screwdriver_port: int, bags_dir: Path | str = "bags",
              bag_name: str = "", layout_file: Optional[Path | str] = None, quick: bool = False,
-             bridge_params: Optional[dict] = None, sequencer_params: Optional[dict] = None) -> list[NodeSpec]:
+             bridge_params: Optional[dict] = None, sequencer_params: Optional[dict] = None,
+             twin_params: Optional[dict] = None) -> list[NodeSpec]:
     """The simulated cell: the `cell_twin` node (MuJoCo twin hosting the DynPick emulator at
     DEV_DIR/dynpick, the Hand-E at DEV_DIR/hande, the screwdriver's XML-RPC server on
     ``screwdriver_port`` and the CANopen devices on udp_multicast) first, then the drivers
-    pointed at those devices, then recorder, planner and sequencer."""
+    pointed at those devices, then recorder, planner and sequencer.
+
+    ``twin_params`` go to the `cell_twin` node only, e.g. ``{"scenario_file": PATH}``: a
+    discrepancy scenario is the simulated world's truth, which no other node may see."""
     dev = Path(dev_dir)
     dynpick, hande = str(dev / "dynpick"), str(dev / "hande")
     bridge = dict(SIM_BRIDGE_PARAMS if bridge_params is None else bridge_params)
@@ -86,7 +90,8 @@ def sim_cell(product: str, dev_dir: Path | str, screwdriver_port: int, bags_dir:
     return [
         NodeSpec("cell_twin", "cell_twin", "cell_twin",
                  {"product": product, "dynpick_link": dynpick, "hande_link": hande,
-                  "screwdriver_port": int(screwdriver_port), "can_interface": "udp_multicast"},
+                  "screwdriver_port": int(screwdriver_port), "can_interface": "udp_multicast",
+                  **(twin_params or {})},
                  nice=DEVICE_NICE),
         NodeSpec("ft_sensor", "ft_sensor_node", "ft_sensor", {"port": dynpick, "simulate": False, "rate_hz": 50.0},
                  nice=DEVICE_NICE),

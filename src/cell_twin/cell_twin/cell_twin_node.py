@@ -66,6 +66,8 @@ class CellTwinParams:
     fixture_config_file: str = param("", "fixture YAML; empty: balloon_hand_io's config/fixture.yaml")
     joint_names: List[str] = param(JOINT_NAMES, "the arm's joint names in joint_states, A1..A7", length=7)
     support_rate_hz: float = param(10.0, "cell_twin/support publishing rate", unit="Hz", ge=0.1, le=1000.0)
+    scenario_file: str = param("", "discrepancy scenario YAML (cell_twin.scenario): the twin's truth "
+                               "when the product is not what its file says; empty: the file is the truth")
 
 
 class RepositionRequestError(CellTwinError, ValueError):
@@ -88,6 +90,21 @@ def validate_reposition(stage, noise_m, noise_rad, n_stages: int) -> None:
             raise RepositionRequestError(field, value, f"must be a finite number >= 0 {unit}")
         if value > bound:
             raise RepositionRequestError(field, value, f"must be at most {bound:g} {unit} (a standard deviation)")
+
+
+def describe_truth(scenario, product) -> str:
+    """One line: each stage's true mass and CoG beside the file's, and the weakened hands."""
+    from .scenario import truth_table
+
+    table = truth_table(scenario, product)
+    parts = []
+    for r in table["stages"]:
+        off = [round(1000 * v, 1) for v in r["cog_offset_m"]]
+        parts.append(f"stage {r['stage']} mass {r['mass_kg']:.4f} kg (file {r['file_mass_kg']:.4f} kg, "
+                     f"{100 * r['mass_change']:+.1f} %), CoG offset {off} mm")
+    for hid, f in sorted(table["weak_hands"].items()):
+        parts.append(f"hand {hid} seal F_suc x{f['force_factor']:g}, T_suc x{f['torque_factor']:g}")
+    return "; ".join(parts)
 
 
 def layout_to_dict(msg: FixtureLayout) -> dict:
@@ -125,6 +142,16 @@ class CellTwinNode(Node):
                                                   f"in [0, {len(product.stages) - 1}]")
         geometry = loaded("cell_geometry_file", lambda: load_cell_geometry(p.cell_geometry_file or None))
         fixture_config = loaded("fixture_config_file", lambda: load_config(p.fixture_config_file or None))
+        scenario = None
+        if p.scenario_file:
+            from .scenario import check_for_product, check_hand_ids, load_scenario
+
+            def read_scenario():
+                sc = load_scenario(p.scenario_file)
+                check_for_product(sc, product)
+                check_hand_ids(sc, fixture_config.hand_ids, "the fixture")
+                return sc
+            scenario = loaded("scenario_file", read_scenario)
         layout = None
         if p.layout_file:
             def read_layout():
@@ -145,6 +172,7 @@ class CellTwinNode(Node):
             product, geometry, config,
             fixture_config=fixture_config,
             stage=stage,
+            scenario=scenario,
             kinematics_factory=lambda: IiwaKinematics(tool_offsets=geometry.tool_offsets())).start()
 
         group = ReentrantCallbackGroup()
@@ -161,6 +189,9 @@ class CellTwinNode(Node):
             except (CellTwinError, ValueError, KeyError, TypeError) as exc:
                 self.cell.stop()
                 raise TwinConfigError("layout_file", p.layout_file, str(exc)) from None
+        if scenario is not None:
+            self.get_logger().info(f"cell_twin: scenario {scenario.name!r} ({p.scenario_file}): "
+                                   + describe_truth(scenario, product))
         self.get_logger().info(
             f"cell_twin: product={product.name}, DynPick at {config.dynpick_link}, Hand-E at "
             f"{config.hande_link}, screwdriver at {self.cell.screwdriver.url}, CAN "

@@ -30,6 +30,7 @@ from cell_description.vocabulary import COMPONENT_REMOVAL, SCREW_REMOVAL, SCREW_
 
 from .errors import TwinStateError
 from .spec import CellGeometry, RemovableComponent, StageSpec, TwinConfig, hands_from_layout
+from .scenario import weaken_hands
 from .twin import CellTwin
 
 log = logging.getLogger(__name__)
@@ -57,22 +58,34 @@ class SimulatedCellConfig:
     sensor_noise_nm: float = 0.002            # emulator noise (torque) [N*m]
 
 
-def stage_specs(product) -> list[StageSpec]:
+def stage_specs(product, scenario=None) -> list[StageSpec]:
     """Twin stages from a loaded product (:class:`cell_description.products.Product`): stage s
     carries the component its removal operation takes away (mass and CoG from stages s and s+1;
-    attach strength = the operation's measured peak force, paper Table tab:operational_wrenches)."""
-    plain = [StageSpec(st.name, str(st.mesh_path), st.mass, np.asarray(st.cog, float))
-             for st in product.stages]
+    attach strength = the operation's measured peak force, paper Table tab:operational_wrenches).
+
+    ``scenario`` (:class:`cell_twin.scenario.Scenario`, checked against the product) makes the
+    stages what that scenario says is true instead of what the file says (see
+    :mod:`cell_twin.scenario`: components first, then each stage's own mass and CoG)."""
+    from .scenario import check_for_product, component_adjusted, true_stage_values
+
+    if scenario is not None:
+        check_for_product(scenario, product)
+    masses, cogs = component_adjusted(scenario, product)
+    plain = [StageSpec(st.name, str(st.mesh_path), masses[i], cogs[i])
+             for i, st in enumerate(product.stages)]
+    truth = true_stage_values(scenario, product)
     specs = []
     for i, st in enumerate(product.stages):
         spec = plain[i]
         removals = [op for op in st.operations if op.kind == COMPONENT_REMOVAL]
+        comp = None
         if removals and i + 1 < len(plain):
             op = removals[0]
             comp = RemovableComponent.from_stages(plain[i], plain[i + 1], np.asarray(op.point, float),
                                                   float(np.linalg.norm(op.force)),
                                                   name=op.component or op.name)
-            spec = replace(spec, component=comp)
+        if comp is not None or scenario is not None:
+            spec = replace(spec, component=comp, mass_kg=truth[i].mass_kg, cog_obj=truth[i].cog_m)
         specs.append(spec)
     return specs
 
@@ -115,9 +128,11 @@ class SimulatedCell:
 
     def __init__(self, product, cell_geometry, config: SimulatedCellConfig,
                  fixture_config=None, twin_config: Optional[TwinConfig] = None, stage: int = 0,
-                 kinematics_factory: Optional[Callable[[], Any]] = None):
+                 kinematics_factory: Optional[Callable[[], Any]] = None, scenario=None):
         self.product = product
-        self.stages = stage_specs(product)
+        #: the truth override (:mod:`cell_twin.scenario`): the twin's stages and seals, nobody else's
+        self.scenario = scenario
+        self.stages = stage_specs(product, scenario)
         self.cell_geometry = cell_geometry
         self.geometry = twin_geometry(cell_geometry)
         self.config = config
@@ -212,7 +227,7 @@ class SimulatedCell:
             dxy, dyaw = offset
             geometry = replace(geometry, object_xy_world=tuple(np.asarray(geometry.object_xy_world) + dxy),
                                object_yaw_rad=geometry.object_yaw_rad + dyaw)
-        hands = hands_from_layout(layout, self.twin_config)
+        hands = weaken_hands(hands_from_layout(layout, self.twin_config), self.scenario)
         valves = self.fixture.snapshot().hands
         hands = [replace(h, vacuum_on=valves[h.id].valve == _VACUUM) if h.id in valves else h
                  for h in hands]

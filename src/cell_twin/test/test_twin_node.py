@@ -45,19 +45,32 @@ def test_bad_start_up_configuration_exits_2_with_one_line(procs, tmp_path):
     (broken / "product.yaml").write_text("format_version: 1\nname: broken\nunits: SI\nstages: []\n")
     not_json = tmp_path / "layout.json"
     not_json.write_text("{\"hands\": [")
+    other = tmp_path / "shaver_scenario.yaml"
+    other.write_text("product: shaver\n")
+    no_hand = tmp_path / "no_hand.yaml"
+    no_hand.write_text("product: screwdriver\nhands: {7: {force_factor: 0.5}}\n")
     cases = {
         "unknown product": (["product:=no_such_product"], "parameter product = 'no_such_product': unknown product"),
         "broken product": ([f"product:={broken}"], f"parameter product = '{broken}': "),
         "stage": (["stage:=9"], "parameter stage = 9: must be a stage index of 'screwdriver' in [0, 3]"),
         "layout_file": ([f"layout_file:={not_json}"], f"parameter layout_file = '{not_json}': "),
         "rate": (["support_rate_hz:=0.0"], "parameter support_rate_hz = 0.0: must be a finite number"),
+        "scenario missing": ([f"scenario_file:={tmp_path / 'none.yaml'}"],
+                             f"parameter scenario_file = '{tmp_path / 'none.yaml'}': "),
+        # (a long value is shortened in the middle: the reason is checked at the line's end)
+        "scenario product": ([f"scenario_file:={other}"], "parameter scenario_file = '",
+                             "shaver_scenario.yaml: field 'product': value 'shaver': this scenario is not for "
+                             "'screwdriver'"),
+        "scenario hand": ([f"scenario_file:={no_hand}"], "parameter scenario_file = '",
+                          "no_hand.yaml: field 'hands.7': value 7: the fixture has no such hand (hands [1, 2, 3])"),
     }
     started = {name: procs.start(_args(tmp_path / name, 43300 + i, *params), name=name)
-               for i, (name, (params, _)) in enumerate(cases.items())}
+               for i, (name, (params, *_)) in enumerate(cases.items())}
     for name, proc in started.items():
         line = proc.wait_for_line(r"cell_twin: invalid configuration: ", timeout_s=120).string
         assert proc.popen.wait(30) == 2, (name, proc.output)
         assert line.startswith("cell_twin: invalid configuration: " + cases[name][1]), (name, line)
+        assert line.rstrip().endswith(cases[name][2] if len(cases[name]) > 2 else ""), (name, line)
         assert "Traceback" not in proc.output, (name, proc.output)
         assert [l for l in proc.output.splitlines() if "invalid configuration" in l] == [line]
 
@@ -81,7 +94,11 @@ def test_a_stop_signal_during_start_up_exits_0(procs, tmp_path, sig):
 def test_reposition_requests_are_validated(procs, ros_probe, tmp_path):
     from fixture_msgs.srv import Reposition
 
-    proc = procs.start(_args(tmp_path, 43340, f"layout_file:={EXAMPLE}"), name="cell_twin")
+    scenario = Path(__file__).parents[1] / "cell_twin" / "data" / "scenarios" / "screwdriver_weak_hand.yaml"
+    proc = procs.start(_args(tmp_path, 43340, f"layout_file:={EXAMPLE}", f"scenario_file:={scenario}"),
+                       name="cell_twin")
+    line = proc.wait_for_line(r"cell_twin: scenario 'screwdriver_weak_hand'", timeout_s=120).string
+    assert "hand 2 seal F_suc x0.3, T_suc x0.3" in line
     proc.wait_for_line(r"cell_twin: product=screwdriver", timeout_s=120)
     bad = [
         (Reposition.Request(stage=4, noise_m=0.002, noise_rad=0.02), "invalid request: stage = 4: must be a stage index"),

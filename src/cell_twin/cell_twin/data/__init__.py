@@ -1,1 +1,1 @@
-"""Packaged data files (twin.yaml)."""
+"""Packaged data files (twin.yaml; example discrepancy scenarios in scenarios/)."""
