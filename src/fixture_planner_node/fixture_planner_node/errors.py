@@ -26,5 +26,9 @@ class LayoutError(FixturePlannerError):
     """A layout (JSON file or arrays) is invalid for the product it is evaluated on."""
 
 
+class CatalogueError(FixturePlannerError):
+    """A ``plan-batch`` catalogue (file, entry, scenario or setting) is invalid."""
+
+
 #: The package-named alias of the root error (``<Pkg>Error`` convention).
 FixturePlannerNodeError = FixturePlannerError

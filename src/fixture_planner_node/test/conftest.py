@@ -102,6 +102,14 @@ def tiny_search():
     return load_config(overrides={"search": TINY_SEARCH}).search
 
 
+@pytest.fixture
+def tiny_search_overrides():
+    """:data:`TINY_SEARCH` as a plain mapping (a plan-batch catalogue's ``search:`` overrides)."""
+    import copy
+
+    return copy.deepcopy(TINY_SEARCH)
+
+
 @pytest.fixture(scope="session")
 def evaluators():
     """Evaluators of the built-in products under the packaged configuration, built once per test
