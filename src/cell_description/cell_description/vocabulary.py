@@ -60,7 +60,16 @@ ARM_SCREW_REMOVAL = "screw_removal"
 ARM_TIGHTENING = "tightening"
 ARM_COMPONENT_REMOVAL = "component_removal"
 ARM_DIRECTIONAL = "directional"
-ARM_OPERATION_KINDS: Tuple[str, ...] = (ARM_SCREW_REMOVAL, ARM_TIGHTENING, ARM_COMPONENT_REMOVAL, ARM_DIRECTIONAL)
+#: The arm's share of a layout repair (the product handed over to the Hand-E while the fixture
+#: reconfigures, README "Repairing the layout"): close on the product where it lies, move it
+#: along a direction (lift clear of the pads), lower it until the fixture takes it, let go.
+ARM_PRODUCT_HOLD = "product_hold"
+ARM_PRODUCT_LIFT = "product_lift"
+ARM_PRODUCT_PLACE = "product_place"
+ARM_PRODUCT_RELEASE = "product_release"
+ARM_HANDLING_KINDS: Tuple[str, ...] = (ARM_PRODUCT_HOLD, ARM_PRODUCT_LIFT, ARM_PRODUCT_PLACE, ARM_PRODUCT_RELEASE)
+ARM_OPERATION_KINDS: Tuple[str, ...] = (ARM_SCREW_REMOVAL, ARM_TIGHTENING, ARM_COMPONENT_REMOVAL,
+                                        ARM_DIRECTIONAL) + ARM_HANDLING_KINDS
 #: product operation type -> ``RunOperation.kind``
 ARM_KIND: Dict[str, str] = {SCREW_REMOVAL: ARM_SCREW_REMOVAL, SCREW_TIGHTENING: ARM_TIGHTENING,
                             COMPONENT_REMOVAL: ARM_COMPONENT_REMOVAL}

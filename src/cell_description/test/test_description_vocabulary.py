@@ -37,6 +37,6 @@ def test_lookup_is_forgiving_about_case_and_strict_about_names():
 
 def test_operation_kinds_map_product_operations_to_arm_goals_and_markers():
     assert set(v.ARM_KIND) == set(v.PRODUCT_OPERATION_TYPES)
-    assert set(v.ARM_KIND.values()) | {v.ARM_DIRECTIONAL} == set(v.ARM_OPERATION_KINDS)
+    assert set(v.ARM_KIND.values()) | {v.ARM_DIRECTIONAL} | set(v.ARM_HANDLING_KINDS) == set(v.ARM_OPERATION_KINDS)
     assert v.SCREW_MARKER == {"screw_removal": "removal", "screw_tightening": "tightening"}
     assert v.TRIAL_KINDS == ("operation", "directional")

@@ -56,6 +56,7 @@ class SimulatedCellConfig:
     grip_force_threshold_n: float = 1.0       # Hand-E grip force above this = closed on something
     sensor_noise_n: float = 0.02              # emulator noise (force) [N]
     sensor_noise_nm: float = 0.002            # emulator noise (torque) [N*m]
+    relocate_clearance_m: float = 0.005       # held this far above every pad: the hands may move
 
 
 def stage_specs(product, scenario=None) -> list[StageSpec]:
@@ -88,6 +89,14 @@ def stage_specs(product, scenario=None) -> list[StageSpec]:
             spec = replace(spec, component=comp, mass_kg=truth[i].mass_kg, cog_obj=truth[i].cog_m)
         specs.append(spec)
     return specs
+
+
+def _same_hands(a: dict, b: dict) -> bool:
+    """Whether two layouts put the same models at the same places (ids, models, positions)."""
+    def key(layout):
+        return sorted((int(h["id"]), str(h["model"]), tuple(round(float(v), 6) for v in h["position"]))
+                      for h in layout["hands"])
+    return key(a) == key(b)
 
 
 def twin_geometry(cell_geometry) -> CellGeometry:
@@ -141,6 +150,7 @@ class SimulatedCell:
         self.stage = stage
         self._kinematics_factory = kinematics_factory
         self._layout: Optional[dict] = None
+        self._pending_layout: Optional[dict] = None   # a reconfiguration waiting for the lift
         self._q: Optional[np.ndarray] = None
         self._q_lock = threading.Lock()
         self._commands: "queue.Queue[tuple[Callable[[], Any], queue.Queue]]" = queue.Queue()
@@ -194,8 +204,53 @@ class SimulatedCell:
             self._q = np.asarray(q, float).copy()
 
     def set_layout(self, layout: dict, timeout_s: float = 30.0) -> str:
-        """Place the product at the current stage on hands at the layout's positions."""
-        return self._call(lambda: self._build(layout, self.stage, None), timeout_s)
+        """Place the product at the current stage on hands at the layout's positions.
+
+        A layout whose hands differ from those the product lies on is a reconfiguration (a
+        repair): the hands move only while the Hand-E holds the product clear of them (no seal).
+        Arriving then, they move at once under the held product; arriving while the product rests
+        on the hands, the layout waits until the arm holds it clear (or until the next
+        repositioning sets the product up on it): a hand cannot move under a product resting on it."""
+        return self._call(lambda: self._apply_layout(layout), timeout_s)
+
+    def _apply_layout(self, layout: dict) -> str:
+        twin = self.twin
+        if twin is None or self._layout is None or _same_hands(layout, self._layout):
+            self._pending_layout = None
+            return self._build(layout, self.stage, None)
+        self._pending_layout = layout
+        moved = self._relocate_if_held(twin)
+        if moved:
+            return moved
+        return ("new layout waits: the product rests on the hands; they move once the arm holds it "
+                "clear of them")
+
+    def _relocate_if_held(self, twin) -> str:
+        """Move the hands to the pending layout if the tool holds the product clear of them."""
+        layout = self._pending_layout
+        if layout is None or twin.grasped != "object" or any(twin.sealed()):
+            return ""
+        gaps = np.asarray(twin.support_state().gaps_m, float)
+        gaps = gaps[np.isfinite(gaps)]
+        if gaps.size and float(gaps.min()) < self.config.relocate_clearance_m:
+            return ""                     # held, but not yet lifted clear of the pads
+        hands = self._hands_for(layout)
+        twin.relocate_hands(hands)
+        for h, sealed in zip(hands, twin.sealed()):
+            self.fixture.set_sealed(h.id, sealed)
+        old = {h["id"]: h for h in self._layout["hands"]}
+        moved = [h["id"] for h in layout["hands"] if h["id"] not in old or old[h["id"]]["model"] != h["model"]
+                 or not np.allclose(old[h["id"]]["position"], h["position"], atol=1e-6)]
+        self._layout, self._pending_layout = layout, None
+        twin.reset_reference()
+        return f"hands {moved} moved under the held product (stage {self.stage})"
+
+    def _hands_for(self, layout: dict):
+        """The twin's hands of ``layout``: the scenario's weaker seals, the valves as they are."""
+        hands = weaken_hands(hands_from_layout(layout, self.twin_config), self.scenario)
+        valves = self.fixture.snapshot().hands
+        return [replace(h, vacuum_on=valves[h.id].valve == _VACUUM) if h.id in valves else h
+                for h in hands]
 
     def reposition(self, stage: int, noise_m: float, noise_rad: float, seed: int,
                    timeout_s: float = 30.0) -> str:
@@ -206,7 +261,8 @@ class SimulatedCell:
             raise RuntimeError("no layout yet: the fixture has not been set up")
         rng = np.random.default_rng(seed)
         offset = (rng.normal(0.0, noise_m, 2), float(rng.normal(0.0, noise_rad)))
-        return self._call(lambda: self._build(self._layout, stage, offset), timeout_s)
+        # a set-up afresh goes on the newest layout (one waiting for a lift included)
+        return self._call(lambda: self._build(self._pending_layout or self._layout, stage, offset), timeout_s)
 
     def support(self) -> dict:
         with self._support_lock:
@@ -227,15 +283,13 @@ class SimulatedCell:
             dxy, dyaw = offset
             geometry = replace(geometry, object_xy_world=tuple(np.asarray(geometry.object_xy_world) + dxy),
                                object_yaw_rad=geometry.object_yaw_rad + dyaw)
-        hands = weaken_hands(hands_from_layout(layout, self.twin_config), self.scenario)
-        valves = self.fixture.snapshot().hands
-        hands = [replace(h, vacuum_on=valves[h.id].valve == _VACUUM) if h.id in valves else h
-                 for h in hands]
+        hands = self._hands_for(layout)
         twin = CellTwin(self.stages[stage], hands, geometry, self.twin_config)
         twin.add_seal_listener(lambda hand_id, sealed, reason: self.fixture.set_sealed(hand_id, sealed))
         for h, s in zip(hands, twin.sealed()):
             self.fixture.set_sealed(h.id, s)
         self.twin, self.stage, self._layout = twin, stage, layout
+        self._pending_layout = None
         self._events_logged = 0
         self._press_point, self._grasped = None, False
         twin.reset_reference()
@@ -268,6 +322,10 @@ class SimulatedCell:
                         self._grasped = True          # until the fingers open again
                         log.warning("gripper closed where it grasps nothing: %s", exc)
                 self._couple_valves(twin)
+                if self._pending_layout is not None:
+                    moved = self._relocate_if_held(twin)
+                    if moved:
+                        log.info(moved)
                 carry += self.config.period_s
                 n = int(carry / twin.timestep)
                 carry -= n * twin.timestep

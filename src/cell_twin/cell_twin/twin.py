@@ -150,9 +150,10 @@ class CellTwin:
             d.time = carry["time"]
             d.qpos[ix.object_qadr:ix.object_qadr + 7] = carry["obj_qpos"]
             d.qvel[self._od] = carry["obj_qvel"]
-            for k, h in enumerate(ix.hands):
-                d.qpos[h.qpos_adr] = carry["pad_qpos"][k]
-                d.qvel[h.dof_adr] = carry["pad_qvel"][k]
+            if "pad_qpos" in carry:        # the same hands (else new ones start undeflected)
+                for k, h in enumerate(ix.hands):
+                    d.qpos[h.qpos_adr] = carry["pad_qpos"][k]
+                    d.qvel[h.dof_adr] = carry["pad_qvel"][k]
             d.mocap_pos[ix.tool_mocap] = carry["tool_pos"]
             d.mocap_quat[ix.tool_mocap] = carry["tool_quat"]
             d.eq_active[ix.eq_place] = 0
@@ -586,6 +587,31 @@ class CellTwin:
         self._component_present = False
         self._attached = False
         self._rebuild("stage-change")
+
+    def relocate_hands(self, hands: Sequence[HandSpec]):
+        """Move the hands (positions, heights, models: a repaired layout) while the tool holds the
+        product clear of them: the product, the tool and the grasp keep their poses; the new pads
+        start undeflected, unsealed, with the vacuum as their specs say. Refused
+        (TwinStateError) while a hand is sealed or nothing holds the product: a hand cannot move
+        under a product resting on it."""
+        if any(self._sealed):
+            raise TwinStateError(f"hands {[h.id for h, s in zip(self.hands, self._sealed) if s]} still "
+                                 "seal the product: vent them first")
+        if self._grasp != "object":
+            raise TwinStateError("the product rests on the hands: the tool must hold it before they move")
+        carry = self._carry()
+        del carry["pad_qpos"], carry["pad_qvel"]
+        self.hands = _as_list(hands)
+        self._k_of_id = {h.id: k for k, h in enumerate(self.hands)}
+        n = len(self.hands)
+        self._vacuum = [bool(h.vacuum_on) for h in self.hands]
+        self._sealed = [False] * n
+        self._latched = [False] * n
+        self._over = np.zeros(n, dtype=int)
+        self._grasp = None
+        self._build(carry)
+        self.grasp("object", max_distance_m=math.inf)
+        mujoco.mj_forward(self.model, self.data)
 
     def set_stage(self, stage: StageSpec):
         """Continue with the next stage's body (mesh, mass, CoG, component) in the current pose.

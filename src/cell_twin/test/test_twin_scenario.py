@@ -210,3 +210,48 @@ def test_no_scenario_is_the_file(screwdriver):
     for spec, st in zip(stage_specs(screwdriver, None), screwdriver.stages):
         assert spec.mass_kg == st.mass
         np.testing.assert_array_equal(spec.cog_obj, st.cog)
+
+
+def test_hands_move_under_the_held_product_and_hold_it_again(screwdriver):
+    """A repair as the twin plays it: the tool holds the product, the hands vent, the tool lifts
+    it 20 mm, hand 3 moves 15 mm (the repaired layout), the tool lowers it back, the vacuum
+    comes on, the hands seal at their new places and the product stays when the tool lets go."""
+    spec = stage_specs(screwdriver)[3]
+    twin = _twin(spec)
+    top = float(np.max(spec.mesh.vertices[:, 2]))
+    grip = twin.point_world((spec.cog_obj[0], spec.cog_obj[1], top))
+    down = (0.0, 0.0, 1.0, 0.0)                   # tool z along -z (pi about y)
+    twin.set_tool_pose(grip, down)
+    twin.grasp("object")
+    with pytest.raises(Exception, match="still seal the product"):
+        twin.relocate_hands(hands_from_layout(LAYOUT))
+    for h in twin.hands:
+        twin.set_vacuum(h.id, False)
+    for k in range(1, 201):                       # lift 20 mm in 0.2 s
+        twin.set_tool_pose(np.asarray(grip) + [0, 0, 0.0001 * k], down)
+        twin.step(1)
+    moved = json.loads(json.dumps(LAYOUT))
+    hand3 = next(h for h in moved["hands"] if h["id"] == 3)
+    hand3["position"][0] += 0.015
+    hands = hands_from_layout(moved)
+    twin.relocate_hands(hands)
+    # MuJoCo's pads are where the new layout puts them (object frame, pad tops)
+    pads = twin.hand_heights()
+    assert len(pads) == 3 and not any(twin.sealed())
+    m, d, ix = twin.model, twin.data, twin.index
+    R, p0 = d.xmat[ix.object_body].reshape(3, 3), d.xpos[ix.object_body]
+    k3 = [h.id for h in twin.hands].index(3)
+    pad3 = R.T @ (d.xpos[ix.hands[k3].pad_body] - p0)
+    assert pad3[0] == pytest.approx(hand3["position"][0], abs=2e-3)
+    for k in range(199, -1, -1):                  # lower it back
+        twin.set_tool_pose(np.asarray(grip) + [0, 0, 0.0001 * k], down)
+        twin.step(1)
+    for h in twin.hands:
+        twin.set_vacuum(h.id, True)
+    twin.settle(0.1)
+    assert all(twin.sealed())
+    twin.release()
+    twin.reset_reference()
+    twin.settle(0.3)
+    assert not twin.support_state().lost
+    assert twin.sensor_wrench()[0][2] == pytest.approx(twin.total_mass_kg() * G, rel=0.02)

@@ -57,6 +57,14 @@ component:                    # component removal (Robotiq Hand-E)
   lift_height_m: 0.05
   tool_timeout_s: 10.0
 
+handling:                     # a layout repair: the Hand-E holds the product while the fixture reconfigures
+  grasp_force_n: 100.0        # Hand-E 20..185 N
+  lift_speed_m_s: 0.01        # product_lift: off the pads and back
+  max_lift_m: 0.05            # the largest product_lift a goal may ask
+  place_speed_m_s: 0.004      # product_place: the guarded descent onto the pads
+  place_contact_force_n: 1.0  # |dFz| at the fixture sensor: the pads have taken the product
+  default_place_travel_m: 0.03   # no landing within this (max_displacement 0): the place fails
+
 directional:                  # the paper's 11 directional-load tests
   approach_height_m: 0.05
   settle_s: 0.5               # hold after the grasp, then re-take the baseline (median just before loading)

@@ -204,6 +204,18 @@ class ComponentConfig(_Strict):
     tool_timeout_s: float = Field(10.0, gt=0)
 
 
+class HandlingConfig(_Strict):
+    """The arm's part of a layout repair (``product_hold`` .. ``product_release``): it holds the
+    product while the fixture reconfigures under it."""
+
+    grasp_force_n: float = Field(100.0, ge=20, le=185)     # Hand-E range 20..185 N
+    lift_speed_m_s: float = Field(0.01, gt=0)              # lifting the product off the pads and back
+    max_lift_m: float = Field(0.05, gt=0)                  # the largest product_lift a goal may ask
+    place_speed_m_s: float = Field(0.004, gt=0)            # the guarded descent onto the pads
+    place_contact_force_n: float = Field(1.0, gt=0)        # |dFz| at the fixture: the pads took it
+    default_place_travel_m: float = Field(0.03, gt=0)      # descent without landing: the place fails
+
+
 class DirectionalConfig(_Strict):
     approach_height_m: float = Field(0.05, gt=0)
     settle_s: float = Field(0.5, ge=0)         # hold after the grasp, then re-take the baseline
@@ -250,6 +262,7 @@ class BridgeConfig(_Strict):
     screw: ScrewConfig = ScrewConfig()
     component: ComponentConfig = ComponentConfig()
     directional: DirectionalConfig = DirectionalConfig()
+    handling: HandlingConfig = HandlingConfig()
     support_loss: SupportLossConfig = SupportLossConfig()
     baseline: BaselineConfig = BaselineConfig()
 

@@ -12,7 +12,10 @@ is reported in one fixed form that names the field and the value::
 
 :meth:`GoalValidator.validate` checks, in this order (the first that fails is the reason):
 
-1. ``kind``: one of ``screw_removal``, ``tightening``, ``component_removal``, ``directional``.
+1. ``kind``: one of ``screw_removal``, ``tightening``, ``component_removal``, ``directional``,
+   or a repair's hand-over ``product_hold``, ``product_lift``, ``product_place``,
+   ``product_release`` (these start where the arm is; only ``product_hold``'s target is a
+   point the arm goes to).
 2. ``name``: for ``directional``, one of the 11 tests (``z-n`` is excluded); free text otherwise.
 3. ``target``: three finite numbers [m, object frame]; the TCP positions taken from it alone (the
    target, the approach above it, the screw standoff) inside the guard's workspace box
@@ -31,7 +34,9 @@ is reported in one fixed form that names the field and the value::
    (rotations).
 8. ``max_displacement`` [m or rad]: finite and >= 0 for every kind (0 = default); for
    ``directional`` at most ``directional.max_translation_bound_m`` / ``max_rotation_bound_rad``,
-   and a translation's end (the grip point moved by the bound) inside the cell.
+   and a translation's end (the grip point moved by the bound) inside the cell; for
+   ``product_lift`` (the lift) > 0 and at most ``handling.max_lift_m``; for ``product_place``
+   (the descent allowed) at most ``handling.max_lift_m + handling.default_place_travel_m``.
 
 Where a rule needs a point in the cell, it is the TCP position the primitive commands, mapped by
 ``cell_geometry.yaml`` (object and worktable frames): the same box the guard stops on, checked
@@ -147,8 +152,10 @@ class GoalValidator:
         it, the screw standoff) inside the cell: the guard would stop there too, but only after
         the arm moved."""
         target = _vector("target", value, "m")
+        if kind in ("product_lift", "product_place", "product_release"):
+            return target                  # they start where the arm holds the product
         up = np.array([0.0, 0.0, 1.0])
-        approach = {"screw_removal": self.config.screw.approach_height_m,
+        approach = {"product_hold": self.config.component.approach_height_m,"screw_removal": self.config.screw.approach_height_m,
                     "tightening": self.config.screw.approach_height_m,
                     "component_removal": self.config.component.approach_height_m,
                     "directional": self.config.directional.approach_height_m}[kind]
@@ -229,6 +236,20 @@ class GoalValidator:
                                        "(0 = default)")
 
     def _max_displacement(self, kind: str, code: str | None, target: np.ndarray, value) -> None:
+        hc = self.config.handling
+        if kind == "product_lift":
+            d = _number("max_displacement", value, "m", note="the lift")
+            if not 0.0 < d <= hc.max_lift_m:
+                raise _fail("max_displacement", value, f"the lift must be > 0 and at most the bridge's "
+                                                       f"handling.max_lift_m {hc.max_lift_m} m")
+            return
+        if kind == "product_place":
+            d = _number("max_displacement", value, "m", note="0 = default")
+            limit = hc.max_lift_m + hc.default_place_travel_m
+            if d > limit:
+                raise _fail("max_displacement", value, f"the descent must be at most {limit:g} m "
+                                                       "(handling.max_lift_m + default_place_travel_m)")
+            return
         if kind != "directional":
             _number("max_displacement", value, "m or rad", note=f"ignored by {kind}")
             return

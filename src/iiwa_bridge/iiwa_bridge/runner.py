@@ -57,10 +57,14 @@ from .errors import BackendError, IiwaBridgeError, MotionError
 from .goal_validation import GoalValidator
 from .kinematics import TOOL_FRAMES, IiwaKinematics
 from .motions.primitives import (MotionContext, Observation, Outcome, ToolRequest, ToolState,
-                                 component_removal, directional_load, screw_removal, tightening)
+                                 component_removal, directional_load, product_hold, product_lift,
+                                 product_place, product_release, screw_removal, tightening)
 
 KIND_TOOL = {"screw_removal": "screwdriver", "tightening": "screwdriver",
-             "component_removal": "gripper", "directional": "gripper"}
+             "component_removal": "gripper", "directional": "gripper",
+             # a layout repair's hand-over (cell_description.vocabulary.ARM_HANDLING_KINDS)
+             "product_hold": "gripper", "product_lift": "gripper", "product_place": "gripper",
+             "product_release": "gripper"}
 #: A wait (a tool request, the node's wait for the control loop) this long is reported, and again
 #: after each further period of this length: where a slow or stuck operation spends its time.
 LONG_WAIT_S = 10.0
@@ -349,6 +353,14 @@ class BridgeCore:
                 gen = tightening(ctx, q0, target, goal.torque, goal.force)
             elif kind == "component_removal":
                 gen = component_removal(ctx, q0, target, goal.direction, goal.force)
+            elif kind == "product_hold":
+                gen = product_hold(ctx, q0, target)
+            elif kind == "product_lift":
+                gen = product_lift(ctx, q0, goal.direction, goal.max_displacement)
+            elif kind == "product_place":
+                gen = product_place(ctx, q0, goal.max_displacement)
+            elif kind == "product_release":
+                gen = product_release(ctx, q0)
             else:
                 gen = directional_load(ctx, q0, target, goal.name, goal.rate, goal.max_displacement)
             self._gen = gen

@@ -34,7 +34,17 @@ def reason_of(goal: OperationGoal, config: BridgeConfig | None = None) -> Invali
 # (field, goal, the reason's exact text after "invalid goal: ")
 CASES = [
     ("kind", OperationGoal("drill"),
-     "kind = 'drill': must be one of ['screw_removal', 'tightening', 'component_removal', 'directional']"),
+     "kind = 'drill': must be one of ['screw_removal', 'tightening', 'component_removal', 'directional', "
+     "'product_hold', 'product_lift', 'product_place', 'product_release']"),
+    ("max_displacement", OperationGoal("product_lift", direction=(0, 0, 1), max_displacement=0.0),
+     "max_displacement = 0.0: the lift must be > 0 and at most the bridge's handling.max_lift_m 0.05 m"),
+    ("max_displacement", OperationGoal("product_lift", direction=(0, 0, 1), max_displacement=0.2),
+     "max_displacement = 0.2: the lift must be > 0 and at most the bridge's handling.max_lift_m 0.05 m"),
+    ("max_displacement", OperationGoal("product_place", max_displacement=0.5),
+     "max_displacement = 0.5: the descent must be at most 0.08 m (handling.max_lift_m + default_place_travel_m)"),
+    ("target", OperationGoal("product_hold", target=(0.0, 0.0, 1.0)),
+     "target = [0.0, 0.0, 1.0]: the target is at [0.55, 0.0, 1.2] m (world), outside the workspace "
+     "box [0.15, -0.5, 0.02]..[0.9, 0.5, 0.9] m"),
     ("name", OperationGoal("directional", name="up"), "name = 'up': must be a directional test, one of "
      "['a-n', 'a-p', 'b-n', 'b-p', 'c-n', 'c-p', 'x-n', 'x-p', 'y-n', 'y-p', 'z-p']"),
     ("name", OperationGoal("directional", name="z-n"),

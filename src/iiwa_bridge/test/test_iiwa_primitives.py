@@ -257,3 +257,58 @@ def test_tool_changer_uses_the_tcp_of_each_operation(make_harness, screwdriver, 
     h.run()
     assert h.core.result.success, h.core.result.failure_reason
     assert_pose(h, h.phase_end("descend"), expected_pose(h, (0, 0, 0)))     # the gripper TCP this time
+
+
+# ---------------------------------------------------------------------------- a repair's hand-over
+def test_product_hand_over_holds_lifts_places_on_contact_and_releases(make_harness, gripper):
+    """The arm's part of a layout repair, one operation per step on one arm: close on the product,
+    lift it 20 mm, lower it until the pads (15 N/mm, 5 mm under where it was) take 1 N at the
+    fixture sensor, let go and retract."""
+    sim, tool = gripper
+    h = make_harness("gripper", tool)
+    target = (0.05, -0.03, 0.04)
+    h.core.start(OperationGoal("product_hold", target=target))
+    h.run()
+    assert h.core.result.success, h.core.result.failure_reason
+    assert h.phases()[-2:] == ["grasp", "done"]
+    assert_pose(h, h.arm.positions[-1], expected_pose(h, target))
+    assert sim.opening_m() < 0.03                                        # closed on it
+    h.cycles.clear()
+
+    h.core.start(OperationGoal("product_lift", target=target, direction=(0, 0, 1), max_displacement=0.02))
+    h.run()
+    assert h.core.result.success, h.core.result.failure_reason
+    assert_pose(h, h.arm.positions[-1], expected_pose(h, target, 0.02))
+    h.cycles.clear()
+
+    pads_z = expected_pose(h, target, -0.005).translation[2]
+
+    def pads(hh):
+        z = hh.tcp(hh.arm.state().q).translation[2]
+        return np.array([0.0, 0.0, 15000.0 * max(0.0, pads_z - z), 0.0, 0.0, 0.0])
+
+    h.core.start(OperationGoal("product_place", target=target))
+    h.run(pads)
+    assert h.core.result.success, h.core.result.failure_reason
+    end = h.tcp(h.arm.positions[-1]).translation[2]
+    cfg = h.core.config.handling
+    # stopped on the contact: about 1 N in, i.e. within a fraction of a millimetre of the pads
+    assert pads_z - 0.0005 < end < pads_z, (end, pads_z)
+    assert h.core.result.peak_abs[2] < 5 * cfg.place_contact_force_n
+    h.cycles.clear()
+
+    h.core.start(OperationGoal("product_release", target=target))
+    h.run(pads)
+    assert h.core.result.success, h.core.result.failure_reason
+    assert sim.opening_m() == pytest.approx(h.core.config.component.open_width_m, abs=5e-4)
+    assert h.phases()[-2:] == ["retract", "done"]
+    assert_limits_respected(h)
+
+
+def test_product_place_with_nothing_underneath_fails(make_harness, gripper):
+    _, tool = gripper
+    h = make_harness("gripper", tool)
+    h.core.start(OperationGoal("product_place", target=(0, 0, 0.04), max_displacement=0.01))
+    h.run()
+    assert not h.core.result.success
+    assert "the fixture took no load within 0.01 m of descent" in h.core.result.failure_reason

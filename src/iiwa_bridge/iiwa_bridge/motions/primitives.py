@@ -23,6 +23,11 @@ Primitives:
 - :func:`directional_load`: grasp, settle and re-take the baseline, move at a fixed rate in one of
   the paper's 11 directions until loss of stable support is detected or the displacement bound is
   reached, stop, back off, release, retract.
+- the product hand-over of a layout repair, one operation per step so that the fixture acts in
+  between with the arm idle (README "Repairing the layout"): :func:`product_hold` (open,
+  approach, descend, close on the product; ends holding it), :func:`product_lift` (move the held
+  product along a direction: up clear of the pads), :func:`product_place` (lower it until the
+  fixture sensor sees the pads take it), :func:`product_release` (open, retract).
 """
 from __future__ import annotations
 
@@ -453,3 +458,59 @@ def directional_load(ctx: MotionContext, q_start, target_obj, direction: str, ra
     return Outcome(False, f"bound_reached: {bound} {'m' if kind == 'translation' else 'rad'} "
                           f"without loss of stable support (peak |dF| {detector.peak_force_n:.2f} N, "
                           f"|dM| {detector.peak_moment_nm:.3f} N·m)", data)
+
+
+# ---------------------------------------------------------------------------- product hand-over
+def product_hold(ctx: MotionContext, q_start, target_obj) -> Step:
+    """Close the Hand-E on the product at ``target_obj`` (object frame) where it lies on the
+    fixture; the operation ends with the arm holding it (the fixture still holds it too, until
+    it releases)."""
+    hc = ctx.config.handling
+    q, _, grip = yield from _grasp(ctx, q_start, target_obj, ctx.config.component.approach_height_m,
+                                   hc.grasp_force_n)
+    return Outcome(True, "", {"q_end": q, "grip_opening_m": getattr(grip, "opening_m", None)})
+
+
+def product_lift(ctx: MotionContext, q_start, direction_obj, distance_m: float) -> Step:
+    """Move the held product ``distance_m`` along ``direction_obj`` (object frame, normalised;
+    zero = +z, off the pads) at ``handling.lift_speed_m_s``; ends holding it there."""
+    hc = ctx.config.handling
+    d = np.asarray(direction_obj, dtype=float)
+    d = np.array([0.0, 0.0, 1.0]) if np.linalg.norm(d) < 1e-9 else d / np.linalg.norm(d)
+    distance = float(distance_m)
+    if not 0.0 < distance <= hc.max_lift_m:
+        raise MotionError(f"lift distance {distance} m outside (0, {hc.max_lift_m}] m")
+    target = offset_pose(ctx.kin.fk(q_start, ctx.frame), ctx.object_axis_in_base(d) * distance)
+    q, *_ = yield from move_to(ctx, q_start, target, "lift", ctx.cart.with_linear_speed(hc.lift_speed_m_s))
+    return Outcome(True, "", {"q_end": q, "lifted_m": distance})
+
+
+def product_place(ctx: MotionContext, q_start, travel_m: float = 0.0) -> Step:
+    """Lower the held product along the object's -z at ``handling.place_speed_m_s`` until the
+    fixture sensor's |dFz| (against the baseline taken as the descent starts: the product in
+    the air) passes ``handling.place_contact_force_n``: the pads carry it. No landing within
+    ``travel_m`` (0: ``handling.default_place_travel_m``) fails: nothing is under it."""
+    hc = ctx.config.handling
+    travel = float(travel_m) if travel_m else hc.default_place_travel_m
+    yield Setpoint("place", q_start, np.zeros(7), rebaseline=True)
+
+    def landed(obs: Observation) -> str | None:
+        if obs.wrench is not None and abs(float(obs.wrench[2])) > hc.place_contact_force_n:
+            return "landed"
+        return None
+
+    target = offset_pose(ctx.kin.fk(q_start, ctx.frame), ctx.object_axis_in_base([0, 0, -1]) * travel)
+    q, stop, *_ = yield from move_to(ctx, q_start, target, "place",
+                                     ctx.cart.with_linear_speed(hc.place_speed_m_s), landed)
+    if stop != "landed":
+        raise MotionError(f"place: the fixture took no load within {travel} m of descent")
+    return Outcome(True, "", {"q_end": q})
+
+
+def product_release(ctx: MotionContext, q_start) -> Step:
+    """Open the Hand-E (the fixture holds the product again) and retract above it."""
+    cc = ctx.config.component
+    yield from run_tool(ctx, q_start, "release", "release", cc.tool_timeout_s, opening_m=cc.open_width_m)
+    up = offset_pose(ctx.kin.fk(q_start, ctx.frame), ctx.object_axis_in_base([0, 0, 1]) * cc.approach_height_m)
+    q, *_ = yield from move_to(ctx, q_start, up, "retract")
+    return Outcome(True, "", {"q_end": q})
