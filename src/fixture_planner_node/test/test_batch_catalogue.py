@@ -101,3 +101,14 @@ def test_the_command_rejects_a_bad_catalogue_with_exit_2_before_starting_ray(tmp
     assert "none.yaml: cannot read catalogue" in capsys.readouterr().err
     assert main(["plan-batch", str(EXAMPLE), "--out", str(tmp_path / "out"), "--time-budget", "0"]) == 2
     assert "--time-budget: must be > 0 s (got 0.0)" in capsys.readouterr().err
+
+
+def test_method_is_passed_where_plan_takes_it_and_rejected_where_it_does_not(tmp_path):
+    from fixture_planner_node.batch.job import plan_keywords
+
+    p = write(tmp_path, {"defaults": {"method": "paper"}, "entries": [{"product": "shaver"}]})
+    if "method" in plan_keywords():
+        assert load_catalogue(p).jobs[0].method == "paper"
+    else:
+        with pytest.raises(CatalogueError, match=r"cat.yaml: defaults.method: 'paper': this version of the planner"):
+            load_catalogue(p)

@@ -11,6 +11,7 @@ Format (documented field by field in the planner README, example in ``examples/`
       seeds: 500               # BO seeds
       iterations: 1000         # BO iterations
       weights: J4              # objective preset
+      method: null             # plan(method=) where the planner has it (default: its default)
       search: {}               # nested overrides of the configuration's search: section
     entries:
       - product: screwdriver   # built-in name, or a product folder/file relative to this file
@@ -31,6 +32,7 @@ Example:
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Dict, List, Literal, Optional, Tuple, Union
@@ -40,7 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..config import ConfigLayer, build_config, file_layer, merge_overrides
 from ..errors import CatalogueError, ConfigError, FixturePlannerError, format_validation_error
-from .job import Job
+from .job import Job, plan_keywords
 from .scenarios import Scenario, sweep
 
 #: a CoG offset above this is almost surely millimetres written as metres
@@ -91,6 +93,7 @@ class Settings(_Strict):
     seeds: Optional[Annotated[int, Field(ge=1)]] = None
     iterations: Optional[Annotated[int, Field(ge=0)]] = None
     weights: Optional[str] = None
+    method: Optional[Annotated[str, Field(min_length=1)]] = None
     search: Optional[Dict[str, Any]] = None
 
 
@@ -124,8 +127,6 @@ class Catalogue:
 
 
 def _entry_name(spec: EntrySpec) -> str:
-    import re
-
     return spec.name or re.sub(r"[^A-Za-z0-9_.+-]+", "_", Path(spec.product).stem if "/" in spec.product
                                or spec.product.endswith((".yaml", ".yml", ".json")) else spec.product)
 
@@ -212,11 +213,16 @@ def catalogue_from_dict(data: Any, source: Union[str, Path], *, seed: Optional[i
         weights = e.weights if e.weights is not None else d.weights
         _validate(source, config, [("defaults", d.search), (where, e.search)],
                   (f"{where}.weights" if e.weights is not None else "defaults.weights", weights), cache)
+        method = e.method if e.method is not None else d.method
+        if method is not None and "method" not in plan_keywords():
+            field = f"{where}.method" if e.method is not None else "defaults.method"
+            raise CatalogueError(f"{source}: {field}: {method!r}: this version of the planner has one method "
+                                 "(plan() takes no method=); leave method out")
         for sc in _scenarios(e, f"{source}: {where}"):
             jobs.append(Job(index=len(jobs), entry=name, product=_product_ref(e.product, folder), scenario=sc,
                             seed=int(pick(e, "seed") or 0), where=f"{source}: {where}", config=config,
                             search=search, init=pick(e, "init"), seeds=pick(e, "seeds"),
-                            iterations=pick(e, "iterations"), weights=weights,
+                            iterations=pick(e, "iterations"), weights=weights, method=method,
                             time_budget_s=pick(e, "time_budget_s")))
     return Catalogue(source, jobs)
 

@@ -45,6 +45,7 @@ class Job:
     seeds: Optional[int] = None
     iterations: Optional[int] = None
     weights: Optional[str] = None
+    method: Optional[str] = None
     time_budget_s: Optional[float] = None
 
     @property
@@ -79,6 +80,8 @@ def plan_keywords() -> frozenset:
 def _plan_kwargs(job: Job, keywords: frozenset) -> Dict[str, Any]:
     kw: Dict[str, Any] = dict(seed=job.seed, init=job.init, seeds=job.seeds, iterations=job.iterations,
                               weights=job.weights)
+    if job.method is not None:  # the catalogue checked that plan() takes it
+        kw["method"] = job.method
     if job.time_budget_s is not None:
         if "time_budget_s" in keywords:
             kw["time_budget_s"] = float(job.time_budget_s)

@@ -19,10 +19,12 @@ planner README.
 """
 from __future__ import annotations
 
+import json
 import logging
 import os
 import socket
 import sys
+import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,6 +83,27 @@ def _code_path() -> str:
     return os.pathsep.join(dict.fromkeys(dirs + rest))
 
 
+#: attempts to start a local Ray: its raylet must register within a fixed 30 s, which a loaded
+#: machine can miss (seen at load average 15 on 2 cores); a second start then usually succeeds
+LOCAL_START_ATTEMPTS = 3
+
+
+def _init(ray, address: Optional[str], kwargs: Dict[str, Any]) -> None:
+    attempts = 1 if address else LOCAL_START_ATTEMPTS
+    for attempt in range(1, attempts + 1):
+        try:
+            ray.init(logging_level=logging.WARNING, log_to_driver=False, **kwargs)
+            return
+        except Exception as exc:  # noqa: BLE001 - ConnectionError, RuntimeError, ValueError, Exception from ray.init
+            ray.shutdown()  # ends the processes a failed local start left
+            if attempt == attempts or "timed out during startup" not in str(exc):
+                where = f"--address {address}" if address else "local Ray"
+                tries = f" ({attempt} attempts)" if attempt > 1 else ""
+                raise RayStartError(f"{where}: Ray did not start{tries}: {type(exc).__name__}: {exc}") from None
+            print(f"fixture-planner: warning: local Ray did not start in time (attempt {attempt} of {attempts}): "
+                  "starting it again", file=sys.stderr)
+
+
 @contextmanager
 def ray_session(workers: Optional[int], address: Optional[str] = None) -> Iterator[Any]:
     """Start a local Ray with ``workers`` CPUs (loopback only), or join the cluster at ``address``;
@@ -105,11 +128,7 @@ def ray_session(workers: Optional[int], address: Optional[str] = None) -> Iterat
             raise RayStartError("ray was imported in this process before its loopback settings were made, and this "
                                 "is not a loopback-only network namespace: run plan-batch in a fresh process, or "
                                 "under tools/isolated")
-        try:
-            ray.init(logging_level=logging.WARNING, log_to_driver=False, **kwargs)
-        except Exception as exc:  # noqa: BLE001 - ConnectionError, RuntimeError, ValueError from ray.init
-            where = f"--address {address}" if address else "local Ray"
-            raise RayStartError(f"{where}: Ray did not start: {type(exc).__name__}: {exc}") from None
+        _init(ray, address, kwargs)
         try:
             ip = ray.util.get_node_ip_address()
             if not address and not isolated and ip not in ("127.0.0.1", "::1"):
@@ -167,8 +186,6 @@ class BatchResult:
 
 
 def _write_layout(out_dir: Path, job: Job, result: JobResult) -> Optional[str]:
-    import json
-
     if result.layout is None:
         return None
     rel = Path("layouts") / f"{job.label}.json"
@@ -205,8 +222,6 @@ def run_batch(jobs: Sequence[Job], out_dir: Path, *, workers: Optional[int] = No
     Raises:
         RayStartError: Ray could not start (local) or be joined (``address``).
     """
-    import time
-
     out_dir = Path(out_dir)
     try:
         (out_dir / "layouts").mkdir(parents=True, exist_ok=True)
