@@ -79,6 +79,15 @@ class SequencerParams:
     # the bridge publishes iiwa/operation_active at 10 Hz: silence this long = bridge lost
     bridge_timeout_s: float = param(2.0, "iiwa/operation_active silent this long: the bridge is "
                                     "lost", unit="s", ge=0.2, le=60.0)
+    # the closed loop (#17): at each stage's start, after identification, the planner re-checks
+    # the layout with the measured mass properties (planner/repair)
+    closed_loop: bool = param(False, "re-check the layout at each stage's start with the measured "
+                              "mass properties (planner/repair); false: open loop")
+    auto_repair: bool = param(False, "closed loop: apply a needed repair (the Hand-E holds the product "
+                              "while the fixture reconfigures) and go on; false: stop the stage and "
+                              "report the change it would make")
+    repair_lift_m: float = param(0.02, "how far the arm lifts the product off the pads during a "
+                                 "repair", unit="m", gt=0.0, le=0.05)
 
 
 class CellSequencerNode(Node):
@@ -124,6 +133,10 @@ class CellSequencerNode(Node):
         self.create_subscription(Bool, topics.IIWA_OPERATION_ACTIVE, self._on_bridge_status, reliable(1),
                                  callback_group=MutuallyExclusiveCallbackGroup())
         self.runner = StageRunner(self, active_phases=p.active_phases, stationary_s=p.stationary_s)
+        self.closed_loop = p.closed_loop
+        from .repair_step import RepairStep
+        self.repair_step = RepairStep(self, self.product, self._run_arm_goal, group, p.auto_repair,
+                                      p.repair_lift_m)
         self._stage = 0
         self._request: StageRequest | None = None      # the request of the stage last accepted
         self._last_status: StageStatus | None = None
@@ -171,10 +184,48 @@ class CellSequencerNode(Node):
 
     def _run(self, stage, trials):
         try:
+            if self.closed_loop and not self._repair_at_start(stage, len(trials)):
+                return
             done, failed = self.runner.run_stage(stage, trials, seed=self.seed)
             self.get_logger().info(f"stage {stage}: {done} trials, {failed} failed")
         except Exception as exc:  # already reported on cell/stage_status (which freed the sequencer)
             self.get_logger().error(f"stage {stage} aborted: {exc}")
+
+    # --- closed loop: the repair step at the stage's start -------------------------------------
+    def measured_for(self, stage: int) -> dict:
+        """The repair's measured input for ``stage`` (``{"stages": {...}, "weak_hands": [...]}``),
+        from the identification at this stage's start."""
+        raise RuntimeError("no identification of the stage's mass properties is available")
+
+    def _repair_at_start(self, stage: int, n_trials: int) -> bool:
+        """Re-check the layout with what the cell measured; True: the stage goes on (the layout
+        holds, or it was repaired); False: the stage stopped, its status says why."""
+        try:
+            decision = self.repair_step.at_stage_start(stage, self.measured_for(stage))
+        except Exception as exc:  # noqa: BLE001 - the stage stops, named
+            self.status(StageStatus.STATE_FAILED, 0, n_trials, 0, f"stage {stage}: repair check failed: {exc}")
+            return False
+        text = decision.message()
+        if decision.action == "stop":
+            self.get_logger().error(text)
+            self.status(StageStatus.STATE_FAILED, 0, n_trials, 0, text)
+            return False
+        self.get_logger().info(text)
+        return True
+
+    def _run_arm_goal(self, goal) -> OperationOutcome:
+        """One RunOperation goal outside a trial (a repair's hand-over), bounded like a trial's."""
+        from types import SimpleNamespace
+        if not self.arm.wait_for_server(timeout_sec=10.0):
+            return OperationOutcome(False, "no iiwa/run_operation action server within 10 s")
+        handle = wait_for_future(self.arm.send_goal_async(goal), 10.0,
+                                 f"the /iiwa/run_operation goal response for {goal.name}")
+        if not handle.accepted:
+            return OperationOutcome(False, "goal rejected by the arm")
+        response, lost = self._await_result(handle, SimpleNamespace(name=goal.name, trial=0))
+        if response is None:
+            return OperationOutcome(False, lost)
+        return OperationOutcome(bool(response.result.success), response.result.failure_reason)
 
     # --- StageHooks ----------------------------------------------------------------------------
     def reposition(self, stage, trial, seed):

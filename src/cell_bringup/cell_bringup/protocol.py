@@ -98,7 +98,7 @@ def stage_trials(product, stage: int, config: ProtocolConfig = ProtocolConfig())
                                     np.asarray(op.point, float), unit,
                                     force=0.0, torque=float(op.torque), reposition=True))
     if stage == config.directional_stage:
-        grip = _directional_grip_point(product, stage)
+        grip = directional_grip_point(product, stage)
         for name in config.directions:
             for k in range(config.directional_trials):
                 trials.append(Trial(TRIAL_DIRECTIONAL, name, k, ARM_DIRECTIONAL, grip,
@@ -106,9 +106,10 @@ def stage_trials(product, stage: int, config: ProtocolConfig = ProtocolConfig())
     return trials
 
 
-def _directional_grip_point(product, stage: int) -> np.ndarray:
-    """Where the gripper holds the object in the directional tests: above the CoG, on the top
-    surface of the stage mesh (the paper kept 'the gripper attachment region similar')."""
+def directional_grip_point(product, stage: int) -> np.ndarray:
+    """Where the gripper holds the object in the directional tests (and a repair's hand-over):
+    above the CoG, on the top surface of the stage mesh (the paper kept 'the gripper attachment
+    region similar')."""
     st = product.stages[stage]
     cog = np.asarray(st.cog, float)
     top = float(np.max(st.vertices[:, 2]))

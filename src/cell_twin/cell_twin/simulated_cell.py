@@ -151,6 +151,7 @@ class SimulatedCell:
         self._kinematics_factory = kinematics_factory
         self._layout: Optional[dict] = None
         self._pending_layout: Optional[dict] = None   # a reconfiguration waiting for the lift
+        self._handed_over = False                     # the Hand-E holds the product, valves vented
         self._q: Optional[np.ndarray] = None
         self._q_lock = threading.Lock()
         self._commands: "queue.Queue[tuple[Callable[[], Any], queue.Queue]]" = queue.Queue()
@@ -242,7 +243,6 @@ class SimulatedCell:
         moved = [h["id"] for h in layout["hands"] if h["id"] not in old or old[h["id"]]["model"] != h["model"]
                  or not np.allclose(old[h["id"]]["position"], h["position"], atol=1e-6)]
         self._layout, self._pending_layout = layout, None
-        twin.reset_reference()
         return f"hands {moved} moved under the held product (stage {self.stage})"
 
     def _hands_for(self, layout: dict):
@@ -292,6 +292,7 @@ class SimulatedCell:
         self._pending_layout = None
         self._events_logged = 0
         self._press_point, self._grasped = None, False
+        self._handed_over = False
         twin.reset_reference()
         return (f"stage {stage} ({self.stages[stage].name}) placed"
                 + (f" with offset {offset[0].round(4).tolist()} m, {offset[1]:.3f} rad" if offset else ""))
@@ -430,7 +431,21 @@ class SimulatedCell:
 
     def _publish_support(self, twin: CellTwin) -> None:
         state = twin.support_state()
+        lost, reason = bool(state.lost), state.reason
+        # a hand-over (a repair): the Hand-E holds the product with every valve vented; it is
+        # supported, by the arm, however far from the pads; once the fixture grips again the
+        # product rests where it was put back, which is the new reference
+        if twin.grasped == "object" and not any(twin.vacuum()):
+            self._handed_over = True
+        if self._handed_over:
+            if twin.grasped != "object":
+                self._handed_over = False
+            elif all(twin.sealed()):
+                twin.reset_reference()
+                self._handed_over = False
+            else:
+                lost, reason = False, "held by the gripper (hand-over)"
         with self._support_lock:
             self._support = {"ready": True, "stage": self.stage, "time_s": twin.time,
-                             "lost": bool(state.lost), "reason": state.reason,
+                             "lost": lost, "reason": reason,
                              "sealed": [bool(s) for s in twin.sealed()], "lag_s": self.lag_s}

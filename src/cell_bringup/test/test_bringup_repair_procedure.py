@@ -1,0 +1,84 @@
+"""A repair as the cell applies it (repair_procedure, repair_step.decide; no ROS): the product is
+handed to the Hand-E before the fixture lets go, lifted before the hands move, lowered onto the
+reconfigured fixture, gripped before the Hand-E opens; a failure names its step and, once the
+fixture has let go, leaves the product in the Hand-E. The decision follows auto_repair."""
+import pytest
+from cell_description.products import load_product
+
+from cell_bringup.protocol import directional_grip_point
+from cell_bringup.repair_procedure import STEPS, apply_repair
+from cell_bringup.repair_step import decide, needs_change
+
+CURRENT = {"hands": [{"id": 1, "model": "SGB40", "position": [0.143, -0.001, 0.0]},
+                     {"id": 2, "model": "SGB40", "position": [0.034, 0.001, 0.0]},
+                     {"id": 3, "model": "SGB40", "position": [0.023, -0.128, 0.002]}]}
+REPAIRED = {"hands": [dict(h, position=[h["position"][0] + (0.015 if h["id"] == 3 else 0.0), *h["position"][1:]])
+                      for h in CURRENT["hands"]]}
+
+
+class Cell:
+    """Records what the procedure asks, in order; ``fail`` names a call that raises."""
+
+    def __init__(self, fail=None):
+        self.calls, self.fail = [], fail
+
+    def _do(self, what, *args):
+        self.calls.append((what, *args))
+        if what == self.fail:
+            raise RuntimeError(f"{what} refused")
+
+    def arm(self, kind, target, direction=(0.0, 0.0, 0.0), max_displacement=0.0):
+        self._do(kind, tuple(round(float(v), 6) for v in target), tuple(direction), max_displacement)
+
+    def fixture_release(self):
+        self._do("release")
+
+    def publish_layout(self, layout):
+        self._do("publish", layout)
+
+    def fixture_apply(self, layout):
+        self._do("apply", layout)
+
+    def fixture_grip(self):
+        self._do("grip")
+
+
+@pytest.fixture(scope="module")
+def screwdriver():
+    return load_product("screwdriver")
+
+
+def test_the_hand_over_order(screwdriver):
+    cell = Cell()
+    out = apply_repair(cell, screwdriver, 1, REPAIRED, lift_m=0.02)
+    assert out.success and [s for s, _ in out.steps] == list(STEPS)
+    assert [c[0] for c in cell.calls] == ["product_hold", "release", "product_lift", "publish", "apply",
+                                          "product_place", "grip", "product_release"]
+    grip = tuple(round(float(v), 6) for v in directional_grip_point(screwdriver, 1))
+    assert cell.calls[0][1] == grip                              # above the stage's CoG, on top
+    assert cell.calls[2][2:] == ((0.0, 0.0, 1.0), 0.02)          # up, clear of the pads
+    assert cell.calls[3][1] is REPAIRED and cell.calls[4][1] is REPAIRED
+    assert cell.calls[5][3] > 0.02                               # may descend past where it was lifted from
+    assert "repair applied" in out.summary()
+
+
+@pytest.mark.parametrize("fail, step, holds", [
+    ("product_hold", "hold", False), ("release", "release", True), ("apply", "reconfigure", True),
+    ("product_place", "place", True), ("grip", "grip", True)])
+def test_a_failed_step_is_named_and_the_product_is_never_dropped(screwdriver, fail, step, holds):
+    cell = Cell(fail)
+    out = apply_repair(cell, screwdriver, 0, REPAIRED)
+    assert not out.success and out.failed_step == step and f"{fail} refused" in out.reason
+    assert out.arm_holds_product is holds
+    assert "product_release" not in [c[0] for c in cell.calls]   # the Hand-E never opens after a failure
+    assert cell.calls[-1][0] == fail                              # nothing after the failed step
+
+
+def test_the_decision_follows_auto_repair():
+    assert needs_change(CURRENT, REPAIRED) and not needs_change(CURRENT, CURRENT)
+    assert decide(True, CURRENT, CURRENT, [], "stage 1 feasible", auto_repair=True) == ("none", "stage 1 feasible")
+    assert decide(True, CURRENT, REPAIRED, [3], "stage 2 tips", auto_repair=True) == ("apply", "stage 2 tips")
+    action, why = decide(True, CURRENT, REPAIRED, [3], "stage 2 tips", auto_repair=False)
+    assert action == "stop" and "auto_repair is off" in why and "stage 2 tips" in why
+    action, why = decide(False, CURRENT, None, [], "no layout within budget", auto_repair=True)
+    assert action == "stop" and why == "no feasible repair: no layout within budget"
