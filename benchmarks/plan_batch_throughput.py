@@ -6,7 +6,8 @@ offsets (none, +4 mm x, +4 mm y, -4 mm x and y). Every plan gets the same fixed 
 (a reduced DDPM: 2 rounds, then 50 seeds and 40 BO iterations), so each one does the same work
 and the figure shows how well Ray spreads the plans. A wall-time budget would give 60 / T plans per
 minute per worker by construction. Ray is started afresh for each worker count; the plans-per-minute
-figure leaves Ray's start out, the wall time includes it. Run it under tools/isolated (network rule):
+figure leaves Ray's start out, the wall time includes it. Each task's CPU time beside its wall time
+shows how much of a core it got: on a shared machine, that decides what a second worker buys. Run it under tools/isolated (network rule):
 
     tools/isolated .venv/bin/python benchmarks/plan_batch_throughput.py [--workers 1 2] [--product screwdriver]
         [--json out.json]
@@ -55,13 +56,16 @@ def main() -> int:
             res = run_batch(cat.jobs, out, workers=w)
         plan_s = res.wall_s - res.ray_start_s
         task_s = [r["time_s"] for r in res.rows]
+        cpu_s = [r["cpu_s"] for r in res.rows]
         row = {"workers": w, "plans": n, "feasible": res.counts["feasible"], "failed": res.counts["failed"],
                "wall_s": round(res.wall_s, 1), "ray_start_s": round(res.ray_start_s, 1), "plan_s": round(plan_s, 1),
                "plans_per_min": round(60.0 * n / plan_s, 2), "plans_per_min_with_start": round(60.0 * n / res.wall_s, 2),
-               "mean_task_s": round(sum(task_s) / n, 1), "load_before": before, "load_after": load()}
+               "mean_task_s": round(sum(task_s) / n, 1), "mean_task_cpu_s": round(sum(cpu_s) / n, 1),
+               "load_before": before, "load_after": load()}
         rows.append(row)
         print(f"workers {w}: {row['plans_per_min']:.2f} plans/min ({row['plans_per_min_with_start']:.2f} with Ray's "
-              f"start); wall {row['wall_s']} s (Ray start {row['ray_start_s']} s), mean task {row['mean_task_s']} s; "
+              f"start); wall {row['wall_s']} s (Ray start {row['ray_start_s']} s), mean task {row['mean_task_s']} s "
+              f"({row['mean_task_cpu_s']} s CPU); "
               f"{row['feasible']}/{n} feasible, {row['failed']} failed; load average {before} -> {row['load_after']}")
         time.sleep(1.0)
     if len(rows) > 1:

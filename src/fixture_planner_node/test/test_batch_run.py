@@ -44,7 +44,7 @@ def test_plan_batch_on_two_workers_writes_the_table_and_the_layouts(tmp_path, ca
     assert "broken / nominal: failed" in o.err and "blocked / nominal: infeasible" in o.err
     for r, sc in zip(rows[:2], [{"name": "nominal", "mass_scale": 1.0, "cog_offset_m": [0.0, 0.0, 0.0]},
                                 {"name": "heavy", "mass_scale": [1.5, 1.2], "cog_offset_m": [0.004, 0.0, 0.0]}]):
-        assert r["feasible"] and r["reason"] == "" and r["time_s"] > 0
+        assert r["feasible"] and r["reason"] == "" and r["time_s"] > 0 and r["cpu_s"] > 0
         assert r["layout_file"] == f"layouts/plate__{sc['name']}__seed7.json"
         lay = read_layout(out / r["layout_file"])  # the layout JSON that `plan` writes, plus the scenario
         d = json.loads((out / r["layout_file"]).read_text())
@@ -58,7 +58,7 @@ def test_plan_batch_on_two_workers_writes_the_table_and_the_layouts(tmp_path, ca
     assert [(r["entry"], r["status"], r["layout_file"]) for r in csv_rows] == [
         (r["entry"], r["status"], r["layout_file"]) for r in rows]
     md = (out / "summary.md").read_text()
-    assert "| entry | product | scenario | seed | status | feasible | J | time_s | layout_file | reason |" in md
+    assert "| entry | product | scenario | seed | status | feasible | J | time_s | cpu_s | layout_file | reason |" in md
     assert md.count("\n| plate |") == 2 and "\n| broken |" in md and "\n| blocked |" in md
 
 

@@ -71,3 +71,11 @@ def test_run_job_reports_a_broken_product_and_an_infeasible_one_and_plans_a_good
     rep = ev.evaluate_layout(lay.positions, lay.model_indices(ev.models.names))
     assert rep.all_feasible and rep.J == pytest.approx(r.J, abs=1e-9)
     assert [s.mass_kg for s in rep.stages] == pytest.approx([1.5, 1.5])
+
+
+def test_a_time_budget_ends_a_full_size_plan_early_with_its_best_so_far(make_product):
+    # the packaged search (DDPM 6 rounds, 500 seeds, 1000 BO iterations) under a 2 s budget
+    r = run_job(Job(0, "plate", str(make_product([{}, {}])), Scenario(), 0, "x", time_budget_s=2.0))
+    assert r.status in (FEASIBLE, INFEASIBLE), r.reason
+    n = r.details["n_evaluations"]
+    assert n["bo"] < 1000  # the configured 1000 BO iterations were not all run

@@ -64,6 +64,8 @@ class JobResult:
     reason: str = ""
     J: Optional[float] = None
     time_s: float = 0.0
+    #: CPU time of the task's process over the plan (all its threads) [s]: time_s / cpu_s shows contention
+    cpu_s: float = 0.0
     layout: Optional[Dict[str, Any]] = None
     host: str = ""
     details: Dict[str, Any] = field(default_factory=dict)
@@ -93,7 +95,7 @@ def _plan_kwargs(job: Job, keywords: frozenset) -> Dict[str, Any]:
 
 def run_job(job: Job) -> JobResult:
     """Plan ``job``; never raises (see the module docstring)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = JobResult(job.index, FAILED, host=socket.gethostname())
     try:
         from ..products import load_product
@@ -122,4 +124,5 @@ def run_job(job: Job) -> JobResult:
             out.status = INFEASIBLE
             out.reason = res.message
     out.time_s = time.perf_counter() - t0
+    out.cpu_s = time.process_time() - c0
     return out

@@ -10,7 +10,8 @@ from typing import Any, Dict, List, Optional, Sequence
 from .job import FEASIBLE, Job, JobResult
 
 #: the table's columns, in order
-COLUMNS = ("entry", "product", "scenario", "seed", "status", "feasible", "J", "time_s", "layout_file", "reason")
+COLUMNS = ("entry", "product", "scenario", "seed", "status", "feasible", "J", "time_s", "cpu_s", "layout_file",
+           "reason")
 SUMMARY_FILES = ("summary.md", "summary.csv", "summary.json")
 
 
@@ -19,7 +20,7 @@ def summary_row(job: Job, result: JobResult, layout_file: Optional[str]) -> Dict
     return {"entry": job.entry, "product": job.product, "scenario": job.scenario.name, "seed": job.seed,
             "status": result.status, "feasible": result.status == FEASIBLE,
             "J": None if result.J is None else round(float(result.J), 6), "time_s": round(float(result.time_s), 2),
-            "layout_file": layout_file or "", "reason": result.reason}
+            "cpu_s": round(float(result.cpu_s), 2), "layout_file": layout_file or "", "reason": result.reason}
 
 
 def short_reason(reason: str, limit: int = 160) -> str:
