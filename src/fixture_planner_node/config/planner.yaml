@@ -138,3 +138,22 @@ search:                         # the search (DDPM initialisation + mixed-kernel
 
   diagnosis:                    # report when no all-stage-feasible layout is found
     top_reports: 50             # detailed reports of this many best records are aggregated per stage and check
+
+repair:                         # fixture-planner repair / action planner/repair (fixture_planner_node.repair): the smallest change that restores feasibility under measured mass properties
+  min_stage_quality: 0.5        # a stage still to come whose Q_s (measured properties) is below this needs a repair as an infeasible one does; a repair must reach it too
+  costs:                        # cost of each change; change sets are tried in increasing total cost, the best J among the cheapest that works
+    height_per_hand: 1.0        # a hand's module lowered out of contact (height only: nothing moves on the worktable)
+    move_per_hand: 2.0          # a hand moved to another x, y of G_0 (by hand or by the arm, on the magnetic worktable)
+    model_per_hand: 5.0         # a hand's balloon replaced by another model (defaults: heights, one move, two moves, then models)
+  max_cost: 12.0                # change sets costing more are not tried: that is a re-plan (fixture-planner plan)
+  max_moved_hands: 2            # at most this many hands moved by one repair (3 would be a re-plan)
+  retract_drop_m: 0.02          # a retracted hand's module target: this far below the stage-0 surface at its x, y
+  weak_hands:                   # a hand that lost vacuum in a stage ("weak_hands" of the measurements): its seal is taken as weak
+    suction_factor: 0.5         # its F_suc is scaled by this (0 = it only pushes) ...
+    torsion_factor: 0.5         # ... and its T_suc by this, wherever it stands; a new model (a new balloon) is not weak
+  propagate: discrepancy        # stages after the last measured one: discrepancy = the measured excess mass and its first moment stay in the product (a part left in); file = the file's values
+  move_two_pitch_m: 0.008       # two-hand moves: pairs of G_0 points on this coarser lattice first ...
+  refine_radius_m: 0.004        # ... then every G_0 point within this radius of the best coarse pairs' hands ...
+  refine_top: 8                 # ... for this many best coarse pairs
+  batch: 4096                   # candidates per evaluator pass (bounds memory)
+  max_candidates: 250000        # candidates evaluated by one repair in all (bounds its time: about 10-20 k/s on one busy core; a larger change set is sub-sampled to fit)

@@ -1,7 +1,7 @@
 """``fixture-planner``: command-line interface of the planner.
 
 Subcommands: ``products`` (list built-in products and folders given), ``check`` (validate a
-product folder; cli_check.py), ``evaluate`` (score a layout over all stages),
+product folder; cli_check.py), ``repair`` (cli_repair.py), ``evaluate`` (score a layout over all stages),
 ``show`` (draw a stage's R/G/E classification with a layout), ``plan-batch`` (many plans on Ray;
 cli_batch.py). Each subcommand is registered by one
 ``add_<name>(subparsers)`` function in :data:`SUBCOMMANDS`; another module adds its own by appending
@@ -191,7 +191,8 @@ def _discover() -> None:
     ``cli_plan.py`` exposing ``add_plan``), so that adding a file is enough."""
     import importlib
 
-    for modname, fn in (("cli_plan", "add_plan"), ("cli_check", "add_check"), ("cli_batch", "add_plan_batch")):
+    for modname, fn in (("cli_plan", "add_plan"), ("cli_check", "add_check"), ("cli_batch", "add_plan_batch"),
+                        ("cli_repair", "add_repair")):
         try:
             mod = importlib.import_module(f"{__package__}.{modname}")
         except ModuleNotFoundError as exc:

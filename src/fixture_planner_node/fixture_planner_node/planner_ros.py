@@ -13,6 +13,7 @@ place (see :mod:`cell_common.node_main`). Wiring only (the planning is :func:`fi
 * topic ``fixture/layout`` (FixtureLayout, reliable + transient-local, depth 1): published after each
   successful, completed plan (and at start from ``layout_file``); late subscribers receive it.
 * service ``planner/get_layout`` (fixture_msgs/srv/GetLayout): the latest layout.
+* action ``planner/repair`` (fixture_msgs/action/RepairLayout): :mod:`.repair_ros`.
 * the layout JSON is written to ``<output_dir>/<product>_layout.json``.
 
 Parameters: ``product`` (screwdriver), ``seed`` (0), ``seeds`` (500), ``iterations`` (1000),
@@ -108,6 +109,9 @@ class PlannerNode(Node):
         self.srv = self.create_service(GetLayout, topics.PLANNER_GET_LAYOUT, self._on_get_layout, callback_group=group)
         self.action = ActionServer(self, PlanLayout, topics.PLANNER_PLAN, execute_callback=self._execute,
                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel, callback_group=group)
+        from .repair_ros import RepairActionServer  # planner/repair (issue #17): its own module
+
+        self.repair = RepairActionServer(self, self._evaluators, self._param, self._stopping, group)
         p = {n: self.get_parameter(n).value for n in ("product", "seed", "seeds", "iterations", "init", "weights",
                                                         "output_dir", "plan_on_start", "layout_file", "config_file")}
         self.get_logger().info("planner parameters: " + ", ".join(f"{k}={v!r}" for k, v in p.items()))

@@ -117,6 +117,27 @@ class BatchEvaluation:
         return len(self.J)
 
 
+@dataclass
+class StageSetEvaluation:
+    """Result of :meth:`Evaluator.evaluate_stages`: per stage of ``stages`` (N, len(stages))
+    ``feasible``, ``quality``, ``violation``; per candidate (N,) ``C``, ``Q_rob``, ``Q``, ``J`` over
+    those stages alone."""
+
+    stages: List[int]
+    weights: ObjectiveWeights
+    feasible: np.ndarray
+    quality: np.ndarray
+    violation: np.ndarray
+    C: np.ndarray
+    Q_rob: np.ndarray
+    Q: np.ndarray
+    J: np.ndarray
+
+    @property
+    def all_feasible(self) -> np.ndarray:
+        return self.feasible.all(axis=1)
+
+
 class Evaluator:
     """Precomputed cross-stage evaluator of one product under one configuration.
 
@@ -164,9 +185,14 @@ class Evaluator:
         cfg = self.config
         surf = build_stage_surface(st.vertices, st.faces, self.models.r_suc, cfg.surface, grid=self.grid,
                                    source=f"{self.product.source}: stages.{st.index}.mesh")
+        return self._stage_loads(st, surf, st.mass, np.asarray(st.cog, float))
+
+    def _stage_loads(self, st, surf: StageSurface, mass: float, cog: np.ndarray) -> StageData:
+        """The stage's load cases for a mass [kg] and CoG [m] on its (already built) surface."""
+        cfg = self.config
         offs = np.asarray(cfg.physics.cog_uncertainty_offsets_m, float).reshape(-1, 3)
-        cog_cases = np.concatenate([st.cog[None, :], st.cog[None, :] + offs], axis=0)
-        names, kinds, pts, forces, torques = [GRAVITY_ONLY], ["gravity"], [st.cog], [np.zeros(3)], [0.0]
+        cog_cases = np.concatenate([cog[None, :], cog[None, :] + offs], axis=0)
+        names, kinds, pts, forces, torques = [GRAVITY_ONLY], ["gravity"], [cog], [np.zeros(3)], [0.0]
         for op in st.operations:
             names.append(op.name)
             kinds.append(op.kind)
@@ -177,11 +203,25 @@ class Evaluator:
         # gravity-only case: the (zero) task force acts at the CoG of each case
         p_op = np.broadcast_to(pts[None], (len(cog_cases),) + pts.shape).copy()
         p_op[:, 0, :] = cog_cases
-        wrench = allocation.external_wrench(st.mass, cfg.physics.g0_m_s2, np.array(cfg.physics.gravity_direction),
+        wrench = allocation.external_wrench(mass, cfg.physics.g0_m_s2, np.array(cfg.physics.gravity_direction),
                                             cog_cases[:, None, :], forces[None], p_op, torques[None])
-        return StageData(st.index, st.name, surf, st.mass, st.cog.copy(), cog_cases, names, kinds, pts, forces,
+        return StageData(st.index, st.name, surf, float(mass), cog.copy(), cog_cases, names, kinds, pts, forces,
                          torques, wrench, wrench[..., 2:5].copy(),
                          cfg.quality.area_ref_fraction * surf.footprint_area)
+
+    def with_mass_properties(self, properties: Dict[int, Tuple[float, Sequence[float]]]) -> "Evaluator":
+        """A copy whose stages ``properties`` keys name carry another mass [kg] and CoG (3,) [m]
+        (e.g. measured ones; :mod:`fixture_planner_node.repair`); surfaces, models and
+        configuration are shared with this evaluator (nothing is rebuilt but the load cases)."""
+        import copy
+
+        out = copy.copy(self)
+        out.stages = list(self.stages)
+        for s, (mass, cog) in properties.items():
+            st = self.product.stages[int(s)]
+            out.stages[int(s)] = self._stage_loads(st, self.stages[int(s)].surface, float(mass),
+                                                   np.asarray(cog, float).reshape(3))
+        return out
 
     # ------------------------------------------------------------------ candidate domain
     @property
@@ -255,7 +295,8 @@ class Evaluator:
         return pos, mdl.astype(np.int64)
 
     # ------------------------------------------------------------------ one stage, vectorised
-    def _stage(self, s: int, pos: np.ndarray, mdl: np.ndarray, detail: bool = False) -> Dict[str, np.ndarray]:
+    def _stage(self, s: int, pos: np.ndarray, mdl: np.ndarray, detail: bool = False,
+               capacity_scale: Optional[np.ndarray] = None) -> Dict[str, np.ndarray]:
         cfg = self.config
         st = self.stages[s]
         surf = st.surface
@@ -272,6 +313,9 @@ class Evaluator:
         r_suc, r_phy = m.r_suc[mdl], m.r_phy[mdl]
         f_cap = m.f_suc[mdl] / cfg.physics.alpha_sf
         t_cap = m.t_suc[mdl]
+        if capacity_scale is not None:  # (N, 3, 2): per hand, suction force and torsion factors (a weak seal)
+            f_cap = f_cap * capacity_scale[..., 0]
+            t_cap = t_cap * capacity_scale[..., 1]
 
         collide = np.zeros((N, 3), bool)  # per pair
         gaps = np.zeros((N, 3))
@@ -422,15 +466,61 @@ class Evaluator:
         return BatchEvaluation([st.name for st in self.stages], w, Q, h, v, seq.c, n_act, tip, rs, seq.C, seq.Q_rob,
                                seq.Q, seq.J, d_edge0, mapped0, valid0, geom0, mmin0, proxy)
 
+    # ------------------------------------------------------------------ a subset of stages
+    @staticmethod
+    def _scale(capacity_scale, n: int) -> Optional[np.ndarray]:
+        if capacity_scale is None:
+            return None
+        sc = np.asarray(capacity_scale, float)
+        if sc.shape == (3, 2):
+            sc = np.broadcast_to(sc, (n, 3, 2))
+        if sc.shape != (n, 3, 2) or not np.isfinite(sc).all() or (sc < 0).any():
+            raise LayoutError(f"capacity_scale must be finite factors >= 0 of shape (3, 2) or ({n}, 3, 2), "
+                              f"got shape {sc.shape}")
+        return sc
+
+    def evaluate_stages(self, positions: np.ndarray, models: np.ndarray, stages: Sequence[int],
+                        weights: Union[None, str, Sequence[float], ObjectiveWeights] = None,
+                        capacity_scale: Optional[np.ndarray] = None, chunk: int = 4096) -> "StageSetEvaluation":
+        """Evaluate N candidates over the given stages only (e.g. those still to come in a repair);
+        the sequence scores C, Q_rob, Q, J aggregate those stages alone.
+
+        Args:
+            positions, models, weights, chunk: as in :meth:`evaluate_batch`.
+            stages: stage indices, each once.
+            capacity_scale: (N, 3, 2) or (3, 2) factors >= 0 on each hand's suction force
+                (F_suc) and torsion capacity (T_suc): a weakened seal; None = 1.
+        """
+        pos, mdl = self._check(positions, models)
+        stages = [int(s) for s in stages]
+        if not stages or len(set(stages)) != len(stages) or not all(0 <= s < self.n_stages for s in stages):
+            raise LayoutError(f"stages must be distinct indices in [0, {self.n_stages - 1}], got {stages}")
+        N = len(pos)
+        sc = self._scale(capacity_scale, N)
+        w = self.config.objective.weights(weights)
+        h = np.zeros((N, len(stages)), bool)
+        Q = np.zeros((N, len(stages)))
+        v = np.zeros((N, len(stages)))
+        for a in range(0, N, chunk):
+            b = min(N, a + chunk)
+            for j, s in enumerate(stages):
+                r = self._stage(s, pos[a:b], mdl[a:b], capacity_scale=None if sc is None else sc[a:b])
+                h[a:b, j], Q[a:b, j], v[a:b, j] = r["h"], r["Q"], r["v"]
+        seq = scores.sequence_scores(h, Q, v, self.config.objective.beta, self.config.objective.gamma_q, w)
+        return StageSetEvaluation(stages, w, h, Q, v, seq.C, seq.Q_rob, seq.Q, seq.J)
+
     # ------------------------------------------------------------------ one layout, detailed
     def evaluate_layout(self, positions: np.ndarray, models: Sequence[Union[int, str]],
                         weights: Union[None, str, Sequence[float], ObjectiveWeights] = None,
-                        hand_ids: Sequence[int] = (1, 2, 3)) -> "LayoutReport":
+                        hand_ids: Sequence[int] = (1, 2, 3),
+                        capacity_scale: Optional[np.ndarray] = None) -> "LayoutReport":
         """Detailed report of one layout (used by the CLI).
 
         Args:
             positions: (3, 3) hand positions [m]; models: 3 model indices or names; weights: as in
-                :meth:`evaluate_batch`; hand_ids: the module ids of the three hands.
+                :meth:`evaluate_batch`; hand_ids: the module ids of the three hands;
+                capacity_scale: (3, 2) factors on each hand's suction force and torsion capacity
+                (as in :meth:`evaluate_stages`; None = 1).
         """
         mdl = []
         for mm in models:
@@ -447,7 +537,7 @@ class Evaluator:
         stage_reports = []
         hs, Qs, vs = [], [], []
         for s, st in enumerate(self.stages):
-            r = self._stage(s, pos, mdl_a, detail=True)
+            r = self._stage(s, pos, mdl_a, detail=True, capacity_scale=self._scale(capacity_scale, 1))
             stage_reports.append(self._stage_report(st, r, pos[0], mdl_a[0], list(hand_ids)))
             hs.append(r["h"][0]); Qs.append(r["Q"][0]); vs.append(r["v"][0])
         seq = scores.sequence_scores(np.array([hs]), np.array([Qs]), np.array([vs]), cfg.objective.beta,
