@@ -156,4 +156,4 @@ repair:                         # fixture-planner repair / action planner/repair
   refine_radius_m: 0.004        # ... then every G_0 point within this radius of the best coarse pairs' hands ...
   refine_top: 8                 # ... for this many best coarse pairs
   batch: 4096                   # candidates per evaluator pass (bounds memory)
-  max_candidates: 250000        # candidates evaluated by one repair in all (bounds its time: about 10-20 k/s on one busy core; a larger change set is sub-sampled to fit)
+  max_candidates: 150000        # candidates evaluated by one repair in all (bounds its time, about 6-20 k/s on one core as busy or not; a larger change set is sub-sampled to fit)

@@ -117,7 +117,7 @@ def measured_from_dict(data: Any, product: Product, hand_ids: Sequence[int] = (1
         if not st.mass_kg > 0:
             raise MeasuredError(f"{source}: stages.{key}.mass_kg: must be > 0 kg (got {st.mass_kg!r})")
         if st.mass_kg > MAX_MASS_RATIO * fst.mass:
-            raise MeasuredError(f"{source}: stages.{key}.mass_kg: {st.mass_kg!r} kg is more than {MAX_MASS_RATIO:g} "
+            raise MeasuredError(f"{source}: stages.{key}.mass_kg: {st.mass_kg:.6g} kg is more than {MAX_MASS_RATIO:g} "
                                 f"times the file's {fst.mass:g} kg for stage {s} ({fst.name}): a unit or tare error?")
         cog = np.array(list(st.cog_m) + ([float(fst.cog[2])] if len(st.cog_m) == 2 else []), float)
         lo, hi = fst.vertices.min(axis=0), fst.vertices.max(axis=0)

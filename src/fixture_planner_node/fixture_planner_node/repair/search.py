@@ -26,6 +26,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..physics import scores
 from ..physics.evaluator import Evaluator
 from .config import RepairConfig
 from .weak import capacity_scale
@@ -127,6 +128,7 @@ class _Search:
         self.base_mdl = np.asarray(base_mdl, np.int64).reshape(3)
         self.weak = np.asarray(weak, bool)
         self.rng = np.random.default_rng(seed)
+        self.w = ev.config.objective.weights(weights)
         self.progress, self.should_stop = progress, should_stop
         self.evaluated = 0
         self.cancelled = False
@@ -184,16 +186,35 @@ class _Search:
                 self.cancelled = True
                 return J[:a], allf[:a], minq[:a], feas[:a], qual[:a]
             b = min(n, a + self.cfg.batch)
-            mb = np.broadcast_to(mdl, (b - a, 3))
-            r = self.ev.evaluate_stages(pos[a:b], mb, self.stages, self.weights,
-                                        capacity_scale(self.weak, np.broadcast_to(changed, (b - a, 3)),
-                                                       self.cfg.weak_hands), chunk=self.cfg.batch)
-            J[a:b], allf[a:b], minq[a:b] = r.J, r.all_feasible, r.quality.min(axis=1)
-            feas[a:b], qual[a:b] = r.feasible, r.quality
+            h, q, v = self._screened(pos[a:b], np.broadcast_to(mdl, (b - a, 3)), np.broadcast_to(changed, (b - a, 3)))
+            seq = scores.sequence_scores(h, q, v, self.ev.config.objective.beta, self.ev.config.objective.gamma_q,
+                                         self.w)
+            J[a:b], allf[a:b], minq[a:b] = seq.J, h.all(axis=1), q.min(axis=1)
+            feas[a:b], qual[a:b] = h, q
             self.evaluated += b - a
             if self.progress is not None:
                 self.progress(phase, min(1.0, self.evaluated / self.cfg.max_candidates), self.evaluated)
         return J, allf, minq, feas, qual
+
+    def _screened(self, pos, mdl, changed):
+        """(h, Q, v) per stage still to come, each (n, S). The first stage is evaluated for all,
+        the later ones only where every earlier one is feasible (most candidates of a hard repair
+        fail the first: this halves its time); a skipped stage counts as infeasible with v = 1, so
+        such a candidate's J is a lower bound (only acceptable or feasible candidates are chosen,
+        and their J is exact)."""
+        n, S = len(pos), len(self.stages)
+        h = np.zeros((n, S), bool)
+        q = np.zeros((n, S))
+        v = np.ones((n, S))
+        sc = capacity_scale(self.weak, changed, self.cfg.weak_hands)
+        alive = np.arange(n)
+        for j, s in enumerate(self.stages):
+            if not len(alive):
+                break
+            r = self.ev.evaluate_stages(pos[alive], mdl[alive], [s], self.w, sc[alive], chunk=self.cfg.batch)
+            h[alive, j], q[alive, j], v[alive, j] = r.feasible[:, 0], r.quality[:, 0], r.violation[:, 0]
+            alive = alive[r.feasible[:, 0]]
+        return h, q, v
 
     def run_set(self, cs: ChangeSet, budget: int) -> Tuple[Optional[Candidate], Optional[Candidate], int, int]:
         """Evaluate one change set within ``budget`` candidates: (best acceptable, best feasible,
