@@ -211,6 +211,8 @@ class CellSequencerNode(Node):
             self.status(StageStatus.STATE_FAILED, 0, n_trials, 0, text)
             return False
         self.get_logger().info(text)
+        # on cell/stage_status too (recorded): what the closed loop did at this stage's start
+        self.status(StageStatus.STATE_RUNNING, 0, n_trials, 0, text)
         return True
 
     def _run_arm_goal(self, goal) -> OperationOutcome:

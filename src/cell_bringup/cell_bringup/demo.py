@@ -72,6 +72,7 @@ class CellClient:
         self.layout = None
         self.status = None
         self.support_log: list[dict] = []
+        self.status_log: list[dict] = []       # every distinct status, in order (the summary's)
         self._cond = threading.Condition()
         self.node.create_subscription(FixtureLayout, topics.FIXTURE_LAYOUT, self._on_layout, latched)
         self.stages = StageRequester(self.node, on_status=self._on_status)
@@ -105,6 +106,9 @@ class CellClient:
                     self.status.stage, self.status.trials_done, self.status.state):
                 log(f"stage {msg.stage}: {msg.state} {msg.trials_done}/{msg.trials_total} "
                     f"({msg.trials_failed} failed) {msg.message}")
+                self.status_log.append({"stage": int(msg.stage), "state": msg.state, "done": int(msg.trials_done),
+                                        "total": int(msg.trials_total), "failed": int(msg.trials_failed),
+                                        "message": msg.message, "wall_time_s": time.time()})
             self.status = msg
             self._cond.notify_all()
 
@@ -271,8 +275,64 @@ def scenario_lines(truth: dict) -> list[str]:
     return lines + [""]
 
 
+def payload_estimates(bag: Path) -> list[dict]:
+    """The identification's estimates recorded in ``bag`` (``/cell/payload_estimate``), as dicts;
+    [] where the bag has none (a sequencer without identification, or a bag that does not read)."""
+    try:
+        from cell_bag.reader import iter_decoded
+        out = []
+        for _raw, m in iter_decoded(bag, topics=["/" + getattr(topics, "CELL_PAYLOAD_ESTIMATE", "cell/payload_estimate").lstrip("/")]):
+            out.append({"stage": int(m.stage), "accepted": bool(m.accepted), "reason": m.reason,
+                        "mass_kg": float(m.mass_kg), "mass_sigma_kg": float(m.mass_sigma_kg),
+                        "cog_m": [float(m.cog_m.x), float(m.cog_m.y), float(m.cog_m.z)],
+                        "file_mass_kg": float(m.file_mass_kg),
+                        "removed_mass_kg": float(m.removed_mass_kg)})
+        return out
+    except Exception as exc:  # noqa: BLE001 - a report section, not a reason to fail the demo
+        log(f"no identification in the bag ({type(exc).__name__}: {exc})")
+        return []
+
+
+def closed_loop_lines(status_log: list, estimates: list, truth: dict | None) -> list[str]:
+    """The report's section on identification, repair and outcome: per stage what the cell
+    weighed (beside the twin's truth where a scenario gave one), what the closed loop decided,
+    and how the stage ended."""
+    lines = ["## Identification, repair and outcome", ""]
+    true = {r["stage"]: r for r in (truth or {}).get("stages", [])}
+    if estimates:
+        lines += ["| stage | identified mass [kg] | truth [kg] | error | identified CoG x, y [mm] | "
+                  "truth [mm] | CoG error [mm] |", "|---|---|---|---|---|---|---|"]
+        for e in estimates:
+            t = true.get(e["stage"])
+            if not e["accepted"]:
+                lines.append(f"| {e['stage']} | refused: {e['reason']} | | | | | |")
+                continue
+            cx, cy = (1000 * v for v in e["cog_m"][:2])
+            if t is not None:
+                tx, ty = (1000 * v for v in t["cog_m"][:2])
+                lines.append(f"| {e['stage']} | {e['mass_kg']:.4f} | {t['mass_kg']:.4f} | "
+                             f"{100 * (e['mass_kg'] / t['mass_kg'] - 1):+.1f} % | ({cx:.1f}, {cy:.1f}) | "
+                             f"({tx:.1f}, {ty:.1f}) | {math.hypot(cx - tx, cy - ty):.1f} |")
+            else:
+                lines.append(f"| {e['stage']} | {e['mass_kg']:.4f} | | | ({cx:.1f}, {cy:.1f}) | | |")
+        lines.append("")
+    else:
+        lines += ["- no identification recorded", ""]
+    loop = [st for st in status_log if any(k in st["message"] for k in
+                                               ("the layout holds", "repaired (", "stopped:", "repair check failed"))]
+    lines += [f"- {st['message']}" for st in loop] or ["- closed loop off (the layout was not re-checked)"]
+    finals = {}
+    for st in status_log:
+        if st["state"] in ("done", "failed"):
+            finals[st["stage"]] = st
+    lines += [""] + [f"- stage {s}: {st['state']}, {st['done']}/{st['total']} trials, {st['failed']} failed"
+                     + ("" if st["state"] == "done" else f" ({st['message']})") for s, st in sorted(finals.items())]
+    return lines + [""]
+
+
 def write_report(out: Path, product: str, layout: dict, statuses: list, support_log: list,
-                 report, bag: Path, plots: list, product_ref: str = "", scenario_truth: dict | None = None) -> Path:
+                 report, bag: Path, plots: list, product_ref: str = "", scenario_truth: dict | None = None,
+                 status_log: list | None = None, estimates: list | None = None) -> Path:
     """``product`` is the product's name (the analysis' key); ``product_ref`` what the demo was
     given to load it (a built-in name or a folder; default: ``product``); ``scenario_truth`` the
     twin's scenario (:func:`cell_twin.scenario.truth_table`), None without one."""
@@ -283,6 +343,8 @@ def write_report(out: Path, product: str, layout: dict, statuses: list, support_
     lines = [f"# Demo report: {product}", "", f"Bag: `{bag}`", ""]
     if scenario_truth is not None:
         lines += scenario_lines(scenario_truth)
+    if status_log is not None:
+        lines += closed_loop_lines(status_log, estimates or [], scenario_truth)
     lines += ["## Layout", "",
              "| hand | model | x [m] | y [m] | z [m] |", "|---|---|---|---|---|"]
     for h in layout["hands"]:
@@ -360,6 +422,12 @@ def _run(argv=None) -> int:
     parser.add_argument("--stage-timeout-s", type=float, default=900.0)
     parser.add_argument("--scenario", type=Path, help="a discrepancy scenario YAML (cell_twin.scenario): "
                         "the twin's truth, given to the cell_twin node only")
+    parser.add_argument("--layout", type=Path, help="a layout JSON written by `fixture-planner plan`: run it "
+                        "instead of planning")
+    parser.add_argument("--closed-loop", action="store_true", help="the sequencer re-checks the layout at "
+                        "each stage's start with what it measured (closed_loop)")
+    parser.add_argument("--auto-repair", action="store_true", help="with --closed-loop: apply a needed "
+                        "repair and go on (auto_repair); without: stop the stage and report it")
     args = parser.parse_args(argv)
 
     from cell_analysis import analyse_bags, render_report
@@ -390,7 +458,15 @@ def _run(argv=None) -> int:
         truth = truth_table(scenario, product)       # for the report; the planner never gets it
         twin_params = {"scenario_file": str(args.scenario.resolve())}
         log(f"scenario {scenario.name!r} for the twin only: {args.scenario}")
-    layout = plan_layout(args.product, out, args.quick, args.seed)
+    if args.layout is not None:
+        layout = json.loads(args.layout.read_text())
+        if not all(k in layout for k in ("hands", "stages", "C", "Q", "J")):
+            parser.error(f"--layout: {args.layout} lacks the planner's hands, stages, C, Q or J "
+                         "(write it with `fixture-planner plan`)")
+        (out / "layout.json").write_text(json.dumps(layout, indent=2))
+        log(f"layout from {args.layout} (not planned)")
+    else:
+        layout = plan_layout(args.product, out, args.quick, args.seed)
     log("layout: " + ", ".join(f"hand {h['id']} {h['model']} at "
                                f"{[round(v, 4) for v in h['position']]}" for h in layout["hands"]))
     log("per-stage quality: " + ", ".join(f"{st['name']} Q={st['quality']:.3f}"
@@ -399,8 +475,12 @@ def _run(argv=None) -> int:
         + f"; C={layout['C']:.3f} Q={layout['Q']:.3f} J={layout['J']:.4f}")
     # a plain directory name whatever --product was (a built-in name or a folder path)
     bag_name = time.strftime(f"demo_{product.slug()}_%Y%m%d_%H%M%S")
+    from .node_specs import SIM_SEQUENCER_PARAMS
+    sequencer = {**SIM_SEQUENCER_PARAMS, "closed_loop": bool(args.closed_loop),
+                 "auto_repair": bool(args.closed_loop and args.auto_repair)}
     cell = CellBringup(args.product, out / "cell", out / "layout.json", bag_name,
-                       bags_dir=args.bags_dir, quick=args.quick, twin_params=twin_params)
+                       bags_dir=args.bags_dir, quick=args.quick, twin_params=twin_params,
+                       sequencer_params=sequencer)
     client = None
     statuses = []
     try:
@@ -427,18 +507,27 @@ def _run(argv=None) -> int:
         cell.stop("recorder")  # closes the bag
     finally:
         support_log = client.support_log if client else []
+        status_log = client.status_log if client else []
         if client is not None:
             client.close()
         cell.stop()
     bag = args.bags_dir.resolve() / bag_name
     log(f"analysing {bag}")
     report = analyse_bags([bag])
+    estimates = payload_estimates(bag)
     (out / "margins.json").write_text(report.to_json())
     plots = write_plots(report, out / "plots")
     print(render_report(report))
     path = write_report(out, product.name, layout, statuses, support_log, report, bag, plots,
-                        product_ref=args.product, scenario_truth=truth)
-    log(f"report: {path}; plots in {out / 'plots'}; total {time.monotonic() - t0:.0f} s")
+                        product_ref=args.product, scenario_truth=truth, status_log=status_log,
+                        estimates=estimates)
+    summary = {"product": product.name, "scenario": truth, "closed_loop": bool(args.closed_loop),
+               "auto_repair": bool(args.closed_loop and args.auto_repair), "bag": str(bag),
+               "layout": layout, "statuses": status_log, "support_log": support_log, "estimates": estimates,
+               "total_s": time.monotonic() - t0}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    log(f"report: {path}; plots in {out / 'plots'}; summary {out / 'summary.json'}; "
+        f"total {time.monotonic() - t0:.0f} s")
     return 0
 
 

@@ -56,3 +56,26 @@ def test_the_report_shows_the_truth_beside_the_file(tmp_path):
     # 0.57 kg * 1.4, CoG 20 mm towards -y of the file's (68.5, -37.7, 22.1) mm
     assert "| 0 (intact) | 0.5700 | 0.7980 | +40.0 % | (68.5, -37.7, 22.1) | (68.5, -57.7, 22.1) | 20.0 |" in text
     assert "every hand seals as its model says" in text
+
+
+def test_the_report_shows_identification_repair_and_outcome():
+    from cell_bringup.demo import closed_loop_lines
+
+    scenario = load_scenario(SCENARIOS.joinpath("screwdriver_cog_shift.yaml"))
+    truth = truth_table(scenario, load_product("screwdriver"))
+    t0 = truth["stages"][0]
+    estimates = [{"stage": 0, "accepted": True, "reason": "", "mass_kg": 0.5757,
+                  "cog_m": [t0["cog_m"][0] + 0.003, t0["cog_m"][1] - 0.004, 0.02]},
+                 {"stage": 1, "accepted": False, "reason": "not_stationary: ...", "mass_kg": float("nan"),
+                  "cog_m": [0, 0, 0]}]
+    status = [{"stage": 0, "state": "running", "done": 0, "total": 9, "failed": 0,
+               "message": "stage 0: repaired (hands [3] move; tips); repair applied in 20.0 s (...)"},
+              {"stage": 0, "state": "done", "done": 9, "total": 9, "failed": 0, "message": "stage 0 finished"},
+              {"stage": 1, "state": "failed", "done": 0, "total": 2, "failed": 0,
+               "message": "stage 1: stopped: a repair is needed and auto_repair is off: x"}]
+    text = "\n".join(closed_loop_lines(status, estimates, truth))
+    assert "| 0 | 0.5757 | 0.5700 | +1.0 % |" in text and "| 5.0 |" in text        # 3-4-5 mm off the truth
+    assert "| 1 | refused: not_stationary: ... |" in text
+    assert "- stage 0: repaired (hands [3] move" in text
+    assert "- stage 1: failed, 0/2 trials, 0 failed (stage 1: stopped: a repair is needed" in text
+    assert "closed loop off" in "\n".join(closed_loop_lines([], [], None))

@@ -447,5 +447,5 @@ class SimulatedCell:
                 lost, reason = False, "held by the gripper (hand-over)"
         with self._support_lock:
             self._support = {"ready": True, "stage": self.stage, "time_s": twin.time,
-                             "lost": lost, "reason": reason,
+                             "wall_time_s": time.time(), "lost": lost, "reason": reason,
                              "sealed": [bool(s) for s in twin.sealed()], "lag_s": self.lag_s}

@@ -1,0 +1,243 @@
+"""Closed-loop campaign (#17): discrepancy scenarios run open loop and closed loop on the quick
+protocol of the simulated cell, and what each run showed.
+
+    tools/isolated .venv/bin/python benchmarks/closed_loop.py [--products screwdriver,shaver]
+        [--scenarios cog_x+5,mass+40,...] [--modes open,closed] [--out out/closed_loop]
+        [--timeout-s 900] [--list]
+
+Per built-in product, 12 scenarios (``SCENARIOS``): CoG offsets of 5 to 25 mm in different
+directions at every stage, every stage's mass +40 % and -40 %, one hand at 30 % of its suction,
+a component 40 % heavier than stated, and two combinations. Each is a scenario file
+(cell_twin.scenario: the twin's truth only) written under OUT/scenarios/. One layout per product
+is planned once with the quick budget (OUT/layouts/, reused when present) so open and closed loop
+run the same layout. Each run is ``python -m cell_bringup.demo --quick --layout L --scenario S``
+(closed: ``--closed-loop --auto-repair``), its summary.json read back.
+
+Per run it reports: the identification error (largest |mass error| and CoG x, y error over the
+stages, identified against the twin's truth), whether a repair was made, the hands moved, the
+repair time (the seven-step hand-over), the twin's support losses outside the directional tests
+(a loss whose time falls outside every directional trial's active interval, 2 s after it
+included), and the failed trials. The markdown table goes to OUT/closed_loop.md (and stdout),
+the rows to OUT/closed_loop.json. A run of fewer scenarios or products than the full set is
+labelled partial.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+PRODUCTS = ("screwdriver", "shaver")
+#: hand id of the weak-hand scenario (every layout has hands 1, 2, 3)
+WEAK_HAND = 2
+
+
+def _cog(dx_mm: float, dy_mm: float) -> dict:
+    return {"cog_offset_m": [dx_mm / 1000.0, dy_mm / 1000.0, 0.0]}
+
+
+#: name -> (what it is, per-stage override, component overrides, hands)
+SCENARIOS = {
+    "cog_x+5": ("CoG 5 mm +x", _cog(5, 0), None, None),
+    "cog_y-10": ("CoG 10 mm -y", _cog(0, -10), None, None),
+    "cog_xy+15": ("CoG 15 mm towards +x+y", _cog(10.6, 10.6), None, None),
+    "cog_x-20": ("CoG 20 mm -x", _cog(-20, 0), None, None),
+    "cog_y+25": ("CoG 25 mm +y", _cog(0, 25), None, None),
+    "cog_xy-25": ("CoG 25 mm towards -x-y", _cog(-17.7, -17.7), None, None),
+    "cog_x+25_y-10": ("CoG 27 mm (+25 x, -10 y)", _cog(25, -10), None, None),
+    "mass+40": ("every stage +40 % mass", {"mass_scale": 1.4}, None, None),
+    "mass-40": ("every stage -40 % mass", {"mass_scale": 0.6}, None, None),
+    "mass+40_cog_y-15": ("+40 % mass and CoG 15 mm -y", {"mass_scale": 1.4, **_cog(0, -15)}, None, None),
+    "component+40": ("the second removed component +40 %", None, {"index": 1, "mass_scale": 1.4}, None),
+    "weak_hand": (f"hand {WEAK_HAND} at 30 % of its suction", None, None,
+                  {WEAK_HAND: {"force_factor": 0.3, "torque_factor": 0.3}}),
+}
+
+
+def scenario_file(product, name: str, folder: Path) -> Path:
+    """Write scenario ``name`` for the loaded ``product`` (cell_description Product) under ``folder``."""
+    from cell_description.vocabulary import COMPONENT_REMOVAL
+
+    what, stage_ov, comp_ov, hands = SCENARIOS[name]
+    data = {"format_version": 1, "name": f"{product.name}_{name}", "product": product.name, "description": what}
+    if stage_ov:
+        mass_ok = [st for i, st in enumerate(product.stages)]
+        data["stages"] = {i: dict(stage_ov) for i in range(len(mass_ok))}
+        if "mass_scale" in stage_ov and stage_ov["mass_scale"] < 1:
+            # a lighter stage must stay heavier than the component its removal takes away
+            for i in range(product.n_stages - 1):
+                removes = any(op.kind == COMPONENT_REMOVAL for op in product.stages[i].operations)
+                comp = product.stages[i].mass - product.stages[i + 1].mass
+                if removes and product.stages[i].mass * stage_ov["mass_scale"] <= comp * 1.05:
+                    data["stages"][i]["mass_scale"] = round(comp * 1.2 / product.stages[i].mass, 3)
+    if comp_ov:
+        removals = [op for st in product.stages for op in st.operations if op.kind == COMPONENT_REMOVAL]
+        op = removals[min(comp_ov["index"], len(removals) - 1)]
+        data["components"] = {op.component or op.name: {"mass_scale": comp_ov["mass_scale"]}}
+    if hands:
+        data["hands"] = hands
+    path = folder / f"{product.slug()}_{name}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def plan_layout(product: str, folder: Path) -> Path:
+    path = folder / f"{product}_layout.json"
+    if not path.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        subprocess.run([sys.executable, "-m", "fixture_planner_node.cli", "plan", "--product", product, "--out",
+                        str(path), "--seeds", "100", "--iterations", "100", "--seed", "0"], check=True, timeout=1800)
+    return path
+
+
+def directional_windows(bag: Path) -> list:
+    """(start, end) [s, wall clock] of every directional trial's active interval in ``bag``."""
+    from cell_analysis.bag_reader import read_bag
+
+    data = read_bag(bag)
+    open_, out = {}, []
+    for m in data.markers:
+        if m.kind != "directional":
+            continue
+        key = (m.name, m.trial, m.stage)
+        if m.active:
+            open_[key] = m.stamp_ns / 1e9
+        elif key in open_:
+            out.append((open_.pop(key), m.stamp_ns / 1e9))
+    return out
+
+
+def metrics(summary: dict) -> dict:
+    """One run's figures from the demo's summary.json (see the module docstring)."""
+    truth = {r["stage"]: r for r in (summary.get("scenario") or {}).get("stages", [])}
+    mass_err, cog_err, refused = [], [], 0
+    for e in summary.get("estimates", []):
+        t = truth.get(e["stage"])
+        if not e["accepted"]:
+            refused += 1
+            continue
+        if t is not None:
+            mass_err.append(100.0 * (e["mass_kg"] / t["mass_kg"] - 1.0))
+            cog_err.append(1000.0 * math.hypot(e["cog_m"][0] - t["cog_m"][0], e["cog_m"][1] - t["cog_m"][1]))
+    repairs = [s["message"] for s in summary["statuses"] if "repaired (" in s["message"]]
+    stops = [s["message"] for s in summary["statuses"] if ": stopped: " in s["message"]]
+    moved = sorted({int(h) for msg in repairs for grp in re.findall(r"hands \[([\d, ]*)\] move", msg)
+                    for h in grp.split(",") if h.strip()})
+    times = [float(x) for msg in repairs for x in re.findall(r"repair applied in ([\d.]+) s", msg)]
+    try:
+        windows = directional_windows(Path(summary["bag"]))
+    except Exception:  # noqa: BLE001 - no markers: every loss counts as outside
+        windows = []
+    losses = [e for e in summary.get("support_log", []) if e.get("lost")]
+    outside = [e for e in losses if not any(a - 0.2 <= e.get("wall_time_s", -1) <= b + 2.0 for a, b in windows)]
+    finals = {}
+    for s in summary["statuses"]:
+        if s["state"] in ("done", "failed"):
+            finals[s["stage"]] = s
+    return {"mass_err_pct": max(mass_err, key=abs) if mass_err else None,
+            "cog_err_mm": max(cog_err) if cog_err else None, "refused": refused,
+            "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved,
+            "repair_s": sum(times) if times else None, "losses_outside": len(outside),
+            "losses_outside_stages": sorted({e["stage"] for e in outside}),
+            "failed_trials": sum(s["failed"] for s in finals.values()),
+            "stages_failed": sorted(k for k, s in finals.items() if s["state"] != "done"),
+            "total_s": summary.get("total_s")}
+
+
+def run_one(product: str, layout: Path, scen: Path, mode: str, out: Path, timeout_s: float) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "cell_bringup.demo", "--quick", "--product", product, "--layout", str(layout),
+           "--scenario", str(scen), "--out", str(out), "--bags-dir", str(out / "bags")]
+    if mode == "closed":
+        cmd += ["--closed-loop", "--auto-repair"]
+    t0 = time.monotonic()
+    with open(out / "demo.log", "w") as log:
+        proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s)
+    row = {"product": product, "scenario": scen.stem, "mode": mode, "rc": proc.returncode,
+           "wall_s": time.monotonic() - t0}
+    summary = out / "summary.json"
+    if proc.returncode == 0 and summary.exists():
+        row.update(metrics(json.loads(summary.read_text())))
+    return row
+
+
+def _fmt(v, spec=".1f"):
+    if v is None:
+        return "n/a"
+    if isinstance(v, float):
+        return format(v, spec)
+    return str(v)
+
+
+def table(rows: list, partial: bool, load: str) -> str:
+    lines = [("Partial campaign: " if partial else "Campaign: ") + f"{len(rows)} runs; load at start: {load}", "",
+             "| product | scenario | loop | mass err | CoG err [mm] | repair | hands moved | repair [s] | "
+             "losses outside directional | failed trials | stages failed | run [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("rc") != 0:
+            lines.append(f"| {r['product']} | {r['scenario']} | {r['mode']} | run failed (exit {r['rc']}) "
+                         "| | | | | | | | |")
+            continue
+        me = "n/a" if r["mass_err_pct"] is None else f"{r['mass_err_pct']:+.1f} %"
+        lines.append(f"| {r['product']} | {r['scenario']} | {r['mode']} | {me} | {_fmt(r['cog_err_mm'])} | "
+                     f"{'yes' if r['repaired'] else ('stopped' if r['stopped'] else 'no')} | "
+                     f"{r['hands_moved'] or '-'} | {_fmt(r['repair_s'])} | {r['losses_outside']}"
+                     f"{' (stages ' + str(r['losses_outside_stages']) + ')' if r['losses_outside'] else ''} | "
+                     f"{r['failed_trials']} | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--products", default=",".join(PRODUCTS))
+    parser.add_argument("--scenarios", default=",".join(SCENARIOS), help="comma-separated names (--list)")
+    parser.add_argument("--modes", default="open,closed")
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "closed_loop")
+    parser.add_argument("--timeout-s", type=float, default=900.0)
+    parser.add_argument("--list", action="store_true", help="print the scenarios and exit")
+    args = parser.parse_args(argv)
+    if args.list:
+        for name, (what, *_rest) in SCENARIOS.items():
+            print(f"{name:18s} {what}")
+        return 0
+    from cell_description.products import load_product
+
+    products = [p for p in args.products.split(",") if p]
+    names = [n for n in args.scenarios.split(",") if n]
+    modes = [m for m in args.modes.split(",") if m]
+    bad = [n for n in names if n not in SCENARIOS] + [m for m in modes if m not in ("open", "closed")]
+    if bad:
+        parser.error(f"unknown scenarios or modes: {bad} (scenarios: {list(SCENARIOS)}; modes: open, closed)")
+    partial = set(products) != set(PRODUCTS) or set(names) != set(SCENARIOS) or set(modes) != {"open", "closed"}
+    load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    (args.out / "scenarios").mkdir(parents=True, exist_ok=True)
+    rows = []
+    for product in products:
+        prod = load_product(product)
+        layout = plan_layout(product, args.out / "layouts")
+        for name in names:
+            scen = scenario_file(prod, name, args.out / "scenarios")
+            for mode in modes:
+                print(f"[closed_loop] {product} {name} {mode} ...", flush=True)
+                row = run_one(product, layout, scen, mode, args.out / "runs" / f"{product}_{name}_{mode}",
+                              args.timeout_s)
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+                (args.out / "closed_loop.json").write_text(json.dumps(rows, indent=1))
+                (args.out / "closed_loop.md").write_text(table(rows, partial, load))
+    text = table(rows, partial, load)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

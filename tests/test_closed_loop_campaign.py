@@ -1,0 +1,59 @@
+"""benchmarks/closed_loop.py without running the cell: every scenario it writes is a valid
+scenario for its product that changes what it says; a run's figures are read from the demo's
+summary as defined (identification against the truth, repairs, losses outside the directional
+tests, failed trials)."""
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+from cell_description.products import load_product
+
+from cell_twin.scenario import check_for_product, load_scenario, truth_table
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("closed_loop", ROOT / "benchmarks" / "closed_loop.py")
+closed_loop = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(closed_loop)
+
+
+@pytest.mark.parametrize("product", closed_loop.PRODUCTS)
+def test_every_campaign_scenario_is_valid_and_changes_the_truth(tmp_path, product):
+    prod = load_product(product)
+    assert len(closed_loop.SCENARIOS) >= 12
+    offsets = []
+    for name in closed_loop.SCENARIOS:
+        sc = load_scenario(closed_loop.scenario_file(prod, name, tmp_path))
+        check_for_product(sc, prod)
+        t = truth_table(sc, prod)
+        off = max(1000 * sum(v * v for v in r["cog_offset_m"][:2]) ** 0.5 for r in t["stages"])
+        mass = max(abs(r["mass_change"]) for r in t["stages"])
+        assert off > 1 or mass > 0.01 or t["weak_hands"], name
+        if name.startswith("cog_"):
+            offsets.append(off)
+    assert min(offsets) == pytest.approx(5, abs=0.1) and max(offsets) > 25
+
+
+def test_a_runs_figures_from_its_summary(tmp_path):
+    truth = {"stages": [{"stage": 0, "mass_kg": 0.5, "cog_m": [0.07, -0.03, 0.02]},
+                        {"stage": 1, "mass_kg": 0.4, "cog_m": [0.07, -0.04, 0.02]}]}
+    summary = {
+        "scenario": truth, "bag": str(tmp_path / "no_bag"),
+        "estimates": [{"stage": 0, "accepted": True, "mass_kg": 0.505, "cog_m": [0.073, -0.026, 0.02]},
+                      {"stage": 1, "accepted": False, "reason": "not_stationary", "mass_kg": 0, "cog_m": [0, 0, 0]}],
+        "statuses": [
+            {"stage": 0, "state": "running", "done": 0, "total": 5, "failed": 0,
+             "message": "stage 0: repaired (hands [3] move; stage 0 tips); repair applied in 21.5 s (hold 2.0 s)"},
+            {"stage": 0, "state": "done", "done": 5, "total": 5, "failed": 1, "message": "stage 0 finished"},
+            {"stage": 1, "state": "failed", "done": 0, "total": 2, "failed": 0,
+             "message": "stage 1: stopped: no feasible repair: x (no hand moves)"}],
+        "support_log": [{"stage": 0, "lost": True, "wall_time_s": 100.0}, {"stage": 0, "lost": False},
+                        {"stage": 1, "lost": True, "wall_time_s": 200.0}]}
+    m = closed_loop.metrics(summary)
+    assert m["mass_err_pct"] == pytest.approx(1.0) and m["cog_err_mm"] == pytest.approx(5.0)
+    assert m["refused"] == 1 and m["repaired"] and m["stopped"] == 1
+    assert m["hands_moved"] == [3] and m["repair_s"] == pytest.approx(21.5)
+    assert m["losses_outside"] == 2 and m["failed_trials"] == 1 and m["stages_failed"] == [1]
+    text = closed_loop.table([{"product": "p", "scenario": "s", "mode": "closed", "rc": 0, "wall_s": 60.0, **m}],
+                             partial=True, load="load average: 1.0")
+    assert text.startswith("Partial campaign: 1 runs") and "| p | s | closed | +1.0 % | 5.0 | yes | [3] | 21.5 |" in text
