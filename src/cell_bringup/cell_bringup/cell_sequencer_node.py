@@ -277,6 +277,8 @@ class CellSequencerNode(Node):
         return "" if reply.success else reply.message
 
     def run(self, trial, on_phase):
+        # a directional test loads until support is lost: a vacuum lost there is no weak hand
+        self.repair_step.stage, self.repair_step.excused = self._stage, trial.kind == TRIAL_DIRECTIONAL
         if not (trial.reposition and self.regrip):    # else cleared after the re-grip
             remaining = self._clear_faults()
             if remaining:

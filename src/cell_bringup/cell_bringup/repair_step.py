@@ -25,7 +25,7 @@ from cell_description import topics
 from cell_description.qos import LATCHED
 
 from fixture_msgs.action import ApplyLayout, Grip, RepairLayout, RunOperation
-from fixture_msgs.msg import FixtureLayout
+from fixture_msgs.msg import FixtureFault, FixtureLayout
 
 from .repair_procedure import RepairOutcome, apply_repair
 
@@ -101,12 +101,30 @@ class RepairStep:
         self._cond = threading.Condition()
         node.create_subscription(FixtureLayout, topics.FIXTURE_LAYOUT, self._on_layout, LATCHED,
                                  callback_group=callback_group)
+        node.create_subscription(FixtureFault, topics.FIXTURE_FAULT, self._on_fault, LATCHED,
+                                 callback_group=callback_group)
         self.decisions: list[RepairDecision] = []
+        #: (stage, hand id) of every vacuum lost while ``excused`` was false: the repair takes such
+        #: a hand as weak (a directional test, which loads until support is lost, sets excused)
+        self.vacuum_losses: list[tuple[int, int]] = []
+        self.excused = False
+        self.stage = 0
 
     def _on_layout(self, msg: FixtureLayout) -> None:
         with self._cond:
             self._layout_msg = msg
             self._cond.notify_all()
+
+    def _on_fault(self, msg: FixtureFault) -> None:
+        if msg.active and msg.code == FixtureFault.CODE_VACUUM_LOST and msg.hand_id and not self.excused:
+            with self._cond:
+                if (self.stage, int(msg.hand_id)) not in self.vacuum_losses:
+                    self.vacuum_losses.append((self.stage, int(msg.hand_id)))
+
+    def weak_hands(self) -> list[int]:
+        """Hands that lost vacuum outside the directional tests, so far."""
+        with self._cond:
+            return sorted({h for _, h in self.vacuum_losses})
 
     def current_layout(self) -> Optional[dict]:
         with self._cond:
