@@ -5,7 +5,7 @@ Each case runs the CLI as its own process (start-up, product, search, JSON writt
 waits for) on the packaged example layout (``src/fixture_planner_node/examples/``), and prints the
 wall time, the exit code, the decision (unchanged / repaired: which hands, cost / no repair) and
 the candidates evaluated. Cases per product: no discrepancy, mass +40 %, a CoG shift that breaks a
-later stage, a weak hand, and a CoG the product cannot be held at (the whole candidate budget:
+later stage, a weak hand, and a CoG no change within the costs holds (the whole candidate budget:
 the worst case). Target: every case under 30 s on 2 cores.
 
 Usage:
@@ -28,11 +28,11 @@ CASES = {
     "screwdriver": [("none", 1, 0.0, 0.0, 1.0, []), ("mass +40 %", 1, 0.0, 0.0, 1.4, []),
                     ("CoG +30/-30 mm at stage 2", 2, 0.03, -0.03, 1.0, []),
                     ("weak hand 3", 1, 0.0, 0.0, 1.0, [3]),
-                    ("CoG +35/-40 mm (unholdable)", 2, 0.035, -0.04, 1.0, [])],
+                    ("CoG +35/-40 mm (beyond repair)", 2, 0.035, -0.04, 1.0, [])],
     "shaver": [("none", 1, 0.0, 0.0, 1.0, []), ("mass +40 %", 1, 0.0, 0.0, 1.4, []),
                ("CoG -12 mm y at stage 2", 2, 0.0, -0.012, 1.0, []),
                ("weak hand 2, CoG -10 mm y", 2, 0.0, -0.010, 1.0, [2]),
-               ("CoG -29 mm y (unholdable)", 2, 0.0, -0.029, 1.0, [])],
+               ("CoG -29 mm y (beyond repair)", 2, 0.0, -0.029, 1.0, [])],
 }
 
 
