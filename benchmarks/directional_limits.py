@@ -23,6 +23,7 @@ for _v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 import argparse  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -42,6 +43,15 @@ PAPER = {
                "a-p": 1.51, "a-n": 2.01, "b-p": 4.89, "b-n": 5.44, "c-p": 6.38, "c-n": 5.26},
 }
 
+# the same table's force components |dFx| |dFy| |dFz| of the translations (sensor axes; the
+# sensor's z is vertical, x/y are the robot's y/x): how much of each |dF| was vertical
+PAPER_F_COMPONENTS = {
+    "screwdriver": {"x-p": (6.07, 36.68, 13.01), "x-n": (7.65, 27.38, 48.80), "y-p": (28.35, 9.44, 42.04),
+                    "y-n": (31.12, 15.05, 16.09), "z-p": (9.65, 7.59, 25.33)},
+    "shaver": {"x-p": (14.54, 45.36, 70.53), "x-n": (18.52, 24.72, 84.86), "y-p": (36.99, 15.79, 42.53),
+               "y-n": (31.94, 8.45, 53.55), "z-p": (6.52, 4.45, 32.17)},
+}
+
 
 def spearman(a, b) -> float:
     """Spearman's rho with average ranks for ties (nan where a ranking is constant)."""
@@ -54,16 +64,14 @@ def spearman(a, b) -> float:
 
 
 def twin_peaks(product: str, layout: dict, twin_config):
-    from cell_twin import CellTwin, HandSpec, StageSpec
+    from cell_twin import CellTwin, HandSpec
     from cell_twin.experiments import directional_load
     from cell_twin.model_builder import underside_z
-    from cell_description.products import BUILTIN_DIR
-    import yaml
+    from cell_twin.simulated_cell import stage_specs
+    from cell_description.products import load_product
 
-    folder = BUILTIN_DIR / product
-    data = yaml.safe_load((folder / "product.yaml").read_text())
-    s0 = data["stages"][0]
-    stage = StageSpec(f"{product}:{s0['name']}", str(folder / s0["mesh"]), float(s0["mass_kg"]), s0["cog_m"])
+    # stage 0 without its removable component, with the product's surface assumptions
+    stage = replace(stage_specs(load_product(product))[0], component=None)
     hands = []
     for i, h in enumerate(layout["hands"]):
         xy = h["position"][:2]
@@ -73,7 +81,9 @@ def twin_peaks(product: str, layout: dict, twin_config):
     for t in DIRECTIONAL_TESTS:
         tr = directional_load(CellTwin(stage, hands, config=twin_config), t.name)
         pk = tr.peaks()
-        out[t.name] = (pk[t.resistance], tr.termination, tr.reason)
+        detach = [e.reason for e in tr.events if e.kind == "grip-detach"]
+        reason = tr.reason or (detach[0] if detach else None)
+        out[t.name] = (pk[t.resistance], tr.termination, reason, pk)
     return out
 
 
@@ -97,6 +107,10 @@ def main() -> int:
         mdl = [ev.models.index(h["model"]) for h in layout["hands"]]
         pred1 = layout_directional_limits(ev, pos, mdl, slip=True, alpha_sf=1.0)[0]
         pred_a = layout_directional_limits(ev, pos, mdl, slip=True)[0]
+        prod = ev.product
+        print(f"\n{product}: surface friction {prod.surface_friction}, grip twist torque "
+              f"{prod.grip_twist_torque_nm} N*m (None: the catalogue's mu_s / twin.yaml), source: "
+              f"{prod.surface_source or '-'}")
         twin = None if args.no_twin else twin_peaks(product, layout, twin_config)
         paper = PAPER[product]
         print(f"\n## {product}, stage 0, layout " + ", ".join(f"{h['model']}@({h['position'][0]:.3f},"
@@ -106,7 +120,7 @@ def main() -> int:
         rows = []
         for j, t in enumerate(DIRECTIONAL_TESTS):
             p1, pa = pred1[j], pred_a[j]
-            tw = twin[t.name] if twin else (float("nan"), "-", None)
+            tw = twin[t.name] if twin else (float("nan"), "-", None, None)
             ratio = tw[0] / paper[t.name] - 1.0 if twin else float("nan")
             unit = "N" if t.resistance == "F" else "N*m"
             why = f"{p1.check}" + (f" h{layout['hands'][p1.hand]['id']}" if p1.hand is not None else "")
@@ -115,6 +129,13 @@ def main() -> int:
                   f"{paper[t.name]:6.2f} {ratio * 100:+9.1f}%")
             rows.append(dict(direction=t.name, unit=unit, predicted=p1.limit, predicted_check=p1.check,
                              predicted_alpha=pa.limit, twin=tw[0], twin_end=end, paper=paper[t.name]))
+        print("translations split into horizontal hypot(|dFx|, |dFy|) and vertical |dFz| (peaks of components):")
+        for name, (fx, fy, fz) in PAPER_F_COMPONENTS[product].items():
+            line = f"  {name}: paper horizontal {np.hypot(fx, fy):6.2f} N, vertical {fz:6.2f} N"
+            if twin:
+                pk = twin[name][3]
+                line += f"; twin horizontal {np.hypot(pk['Fx'], pk['Fy']):6.2f} N, vertical {pk['Fz']:6.2f} N"
+            print(line)
         dump[product] = rows
         groups = {"translations": [r for r in rows if r["unit"] == "N"],
                   "rotations": [r for r in rows if r["unit"] == "N*m"]}

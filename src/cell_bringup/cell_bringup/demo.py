@@ -330,6 +330,21 @@ def closed_loop_lines(status_log: list, estimates: list, truth: dict | None) -> 
     return lines + [""]
 
 
+def surface_line(product: str) -> str:
+    """The product's contact assumptions (``surface:`` in its product.yaml) as one report line."""
+    try:
+        from cell_description.products import load_product
+
+        p = load_product(product)
+    except Exception as exc:  # noqa: BLE001 - a report line, not a reason to fail the demo
+        return f"Contact assumptions: n/a ({type(exc).__name__})"
+    if p.surface_friction is None:
+        return "Contact assumptions: none in the product (each hand model's catalogue mu_s, twin.yaml's grip)."
+    twist = (f", grip twist torque {p.grip_twist_torque_nm:g} N·m" if p.grip_twist_torque_nm is not None
+             else ", grip twist torque from twin.yaml")
+    return f"Contact assumptions (product.yaml `surface:`): pad friction {p.surface_friction:g}{twist}; source: {p.surface_source}"
+
+
 def write_report(out: Path, product: str, layout: dict, statuses: list, support_log: list,
                  report, bag: Path, plots: list, product_ref: str = "", scenario_truth: dict | None = None,
                  status_log: list | None = None, estimates: list | None = None) -> Path:
@@ -367,12 +382,17 @@ def write_report(out: Path, product: str, layout: dict, statuses: list, support_
     lines += ["", "## Directional peaks: twin beside the paper (Table tab:directional_limits)", "",
               "Model: the planner's predicted limit at stage 0 (|ΔF| for x/y/z, |ΔM| for a/b/c; "
               "slip on, capacity F_suc).", "",
-              "| direction | model limit | twin |ΔF| [N] | paper |ΔF| [N] | twin |ΔM| [N·m] | paper |ΔM| [N·m] |",
-              "|---|---|---|---|---|---|"]
+              surface_line(product_ref or product), "",
+              "| direction | model limit | twin |ΔF| [N] | paper |ΔF| [N] | twin |ΔM| [N·m] | paper |ΔM| [N·m] "
+              "| twin/paper |",
+              "|---|---|---|---|---|---|---|"]
     for d, v in ours.get("directions", {}).items():
         pv = paper.get("directions", {}).get(d, {})
+        key = "F" if d[:1] in "xyz" else "M"          # the test's resistance: |ΔF| for x/y/z, |ΔM| for a/b/c
+        tw, pp = v.get(key), pv.get(key)
+        dev = f"{100.0 * (tw / pp - 1.0):+.1f} %" if isinstance(tw, (int, float)) and pp else "n/a"
         lines.append(f"| {d} | {_num(pred.get(d))} | {_num(v.get('F'))} | {_num(pv.get('F'))} | {_num(v.get('M'))} | "
-                     f"{_num(pv.get('M'))} |")
+                     f"{_num(pv.get('M'))} | {dev} |")
     lines += ["", "## Margins: twin beside the paper (Table tab:operational_load_margin)", "",
               "| operation | twin mean ξ [%] | paper mean ξ [%] |", "|---|---|---|"]
     for op, v in ours.get("margins", {}).items():

@@ -208,3 +208,43 @@ def test_the_description_loads_without_the_planner_ros_or_torch():
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def _surface(data, **kw):
+    data["surface"] = {**{"friction": 0.5, "source": "a test"}, **kw}
+
+
+@pytest.mark.parametrize("kw, needles", [
+    (dict(friction=0), ["surface.friction", "greater than 0"]),
+    (dict(friction=2.5), ["surface.friction", "2.5"]),
+    (dict(friction="0.3"), ["surface.friction", "0.3"]),
+    (dict(friction=True), ["surface.friction", "True"]),
+    (dict(friction=float("nan")), ["surface.friction", "finite"]),
+    (dict(source=""), ["surface.source"]),
+    (dict(source="   "), ["surface.source", "where the value comes from"]),
+    (dict(grip_twist_torque_nm=-1.0), ["surface.grip_twist_torque_nm", "-1"]),
+    (dict(colour="grey"), ["surface.colour", "Extra inputs"]),
+])
+def test_the_surface_block_is_checked_naming_file_field_and_value(good, kw, needles):
+    f = _edit(good, lambda d: _surface(d, **kw))
+    _expect(good, str(f), *needles)
+    f = _edit(good, lambda d: d.update(surface={"friction": 0.5}))
+    _expect(good, str(f), "surface.source", "Field required")
+
+
+def test_the_surface_friction_replaces_every_models_mu_s(good):
+    _edit(good, lambda d: d.pop("surface", None))
+    plain = load_product(good)
+    assert plain.surface_friction is None and plain.grip_twist_torque_nm is None and plain.surface_source == ""
+    assert plain.models.friction.tolist() == [m.friction for m in hand_catalogue()]       # catalogue default
+    _edit(good, lambda d: _surface(d, friction=0.45, grip_twist_torque_nm=1.5, source="measured on a tilt table"))
+    p = load_product(good)
+    assert p.models.friction.tolist() == [0.45] * len(p.models)
+    assert (p.surface_friction, p.grip_twist_torque_nm, p.surface_source) == (0.45, 1.5, "measured on a tilt table")
+
+
+def test_the_builtins_state_their_fitted_surface_with_its_source():
+    for name in builtin_products():
+        p = load_product(name)
+        assert 0 < p.surface_friction <= 2 and "fitted" in p.surface_source
+        assert "tab:directional_limits" in p.surface_source

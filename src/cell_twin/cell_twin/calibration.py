@@ -3,8 +3,9 @@
 DESIGN.md warns that a suction model's nominal gain is not its break-away force. Here each seal breaks
 on the interface wrench measured from MuJoCo's constraint forces, so the check is direct: a single
 hand holds a light disc; an upward force (:func:`pull_test`) or a torque about the hand axis
-(:func:`twist_test`) ramps up at the hand's axis until the seal lets go, and the load at that moment,
-less the disc's weight, is the measured break-away. :func:`calibrate_models` runs both for every
+(:func:`twist_test`) or a sideways force (:func:`shear_test`, the slip break-away on a product
+surface of a given friction) ramps up at the hand's axis until the seal lets go, and the load at
+that moment, less the disc's weight, is the measured break-away. :func:`calibrate_models` runs both for every
 catalogue model and compares with the paper's F_suc / T_suc (Table tab:sgb_models).
 """
 from __future__ import annotations
@@ -42,7 +43,8 @@ class CalibrationResult:
         return self.t_break_nm / self.t_suc_nm
 
 
-def _rig(hand: Union[HandSpec, str], disc_mass_kg: float, config: Optional[TwinConfig]) -> CellTwin:
+def _rig(hand: Union[HandSpec, str], disc_mass_kg: float, config: Optional[TwinConfig],
+         surface_friction: Optional[float] = None) -> CellTwin:
     config = config or TwinConfig.default()
     disc = trimesh.creation.cylinder(radius=RIG_DISC_RADIUS_M, height=RIG_DISC_THICKNESS_M, sections=48)
     bottom = -0.5 * RIG_DISC_THICKNESS_M
@@ -51,7 +53,7 @@ def _rig(hand: Union[HandSpec, str], disc_mass_kg: float, config: Optional[TwinC
     else:
         spec = HandSpec(**{**{k: getattr(hand, k) for k in hand.__dataclass_fields__ if k != "config"},
                            "id": 0, "position_obj": (0.0, 0.0, bottom), "vacuum_on": True})
-    stage = StageSpec("calibration disc", disc, disc_mass_kg, (0.0, 0.0, 0.0))
+    stage = StageSpec("calibration disc", disc, disc_mass_kg, (0.0, 0.0, 0.0), surface_friction=surface_friction)
     return CellTwin(stage, [spec], CellGeometry(), config)
 
 
@@ -96,6 +98,22 @@ def twist_test(hand: Union[HandSpec, str], rate_per_tsuc_s: float = 2.0, disc_ma
     t_suc = twin.hands[0].t_suc_nm
     return _ramp_until_unseal(twin, lambda x: ((0.0, 0.0, 0.0), (0.0, 0.0, x)),
                               rate_per_tsuc_s * t_suc, 3.0 * t_suc)
+
+
+def shear_test(hand: Union[HandSpec, str], surface_friction: Optional[float] = None,
+               rate_per_fsuc_s: float = 0.5, disc_mass_kg: float = 0.05,
+               config: Optional[TwinConfig] = None) -> Tuple[float, str]:
+    """Push a sealed hand's disc sideways (+x, in the pad's surface plane, so no moment) with a
+    force rising at ``rate_per_fsuc_s`` * F_suc per s, on a product surface of friction
+    ``surface_friction`` (``None``: the hand's own friction).
+
+    Returns:
+        (measured slip break-away in N, reason); the seal rule says ``mu (F_suc + W)``.
+    """
+    twin = _rig(hand, disc_mass_kg, config, surface_friction)
+    f_suc = twin.hands[0].f_suc_n
+    return _ramp_until_unseal(twin, lambda x: ((x, 0.0, 0.0), (0.0, 0.0, 0.0)),
+                              rate_per_fsuc_s * f_suc, 3.0 * f_suc)
 
 
 def calibrate_models(models: Optional[Iterable[str]] = None, config: Optional[TwinConfig] = None

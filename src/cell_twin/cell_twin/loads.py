@@ -76,7 +76,8 @@ def grip_detach_reason(f_w: np.ndarray, t_tcp: np.ndarray, tool_quat: np.ndarray
         grip: the limits.
 
     Returns:
-        ``"pull_out_force_n"``, ``"max_force_n"``, ``"max_torque_nm"`` (in this order), or ``None``.
+        ``"pull_out_force_n"``, ``"max_force_n"``, ``"twist_torque_nm"`` (the moment about the
+        tool axis: the fingers turn on the product), ``"max_torque_nm"`` (in this order), or ``None``.
     """
     gc = grip
     qw, qx, qy, qz = tool_quat
@@ -88,6 +89,8 @@ def grip_detach_reason(f_w: np.ndarray, t_tcp: np.ndarray, tool_quat: np.ndarray
         reason = "pull_out_force_n"
     elif math.sqrt(fx * fx + fy * fy + fz * fz) > gc.max_force_n:
         reason = "max_force_n"
+    elif abs(float(t_tcp[0] * z_tool[0] + t_tcp[1] * z_tool[1] + t_tcp[2] * z_tool[2])) > gc.twist_torque_nm:
+        reason = "twist_torque_nm"
     elif math.sqrt(float(t_tcp @ t_tcp)) > gc.max_torque_nm:
         reason = "max_torque_nm"
     return reason

@@ -227,10 +227,11 @@ def _placement(geometry: CellGeometry, hands: List[HandSpec],
 
 
 def _hand_xml(k: int, h: HandSpec, top_w: np.ndarray, module_len: float, geometry: CellGeometry,
-              config: TwinConfig, quat0: np.ndarray, load_share_kg: float) -> List[str]:
+              config: TwinConfig, quat0: np.ndarray, load_share_kg: float, mu: float) -> List[str]:
     """Hand ``k`` under the fixture: its height module (visual) and its pad body, with the six
     spring-damper joints (damped at ``hand.damping_ratio`` for the pad plus ``load_share_kg`` of
-    product) and the ring of contact spheres on the suction circle."""
+    product) and the ring of contact spheres on the suction circle, whose friction is ``mu``
+    (:meth:`StageSpec.pad_friction`)."""
     con, hd = config.contact, config.hand_defaults
     share = h.pad_mass_kg + load_share_kg
     ishare = h.pad_mass_kg * h.r_phy_m ** 2 / 4.0 + load_share_kg * ROT_REF_RADIUS_M ** 2
@@ -263,7 +264,6 @@ def _hand_xml(k: int, h: HandSpec, top_w: np.ndarray, module_len: float, geometr
     for j in range(con.ring_spheres):
         a = 2 * math.pi * j / con.ring_spheres
         p = [h.r_suc_m * math.cos(a), h.r_suc_m * math.sin(a), -r_s]
-        mu = h.friction
         body.append(f'<geom name="hand{k}_s{j}" type="sphere" pos="{_fmt(p)}" size="{r_s:.6g}" '
                     f'contype="{BIT_PAD}" conaffinity="0" priority="1" condim="3" '
                     f'friction="{mu:.6g} 0.001 0.0001" solref="{_fmt(con.solref)}" '
@@ -273,7 +273,7 @@ def _hand_xml(k: int, h: HandSpec, top_w: np.ndarray, module_len: float, geometr
     return lines
 
 
-def _fixture_xml(mesh: trimesh.Trimesh, hands: List[HandSpec], geometry: CellGeometry, config: TwinConfig,
+def _fixture_xml(stage: StageSpec, hands: List[HandSpec], geometry: CellGeometry, config: TwinConfig,
                  place: _Placement, total_product_mass: float
                  ) -> Tuple[List[str], List[str], List[Optional[float]]]:
     """The fixture body's children: lumped inertia, the sensor site, the worktable and every hand.
@@ -286,6 +286,7 @@ def _fixture_xml(mesh: trimesh.Trimesh, hands: List[HandSpec], geometry: CellGeo
         TwinSpecError: a pad top leaves no room for a height module above the worktable.
     """
     n = len(hands)
+    mesh = stage.mesh
     table_thick = geometry.worktable_size_m[2]
     table_center = np.array([place.pos0[0], place.pos0[1], geometry.worktable_top_z_m - 0.5 * table_thick])
     fixture = []
@@ -308,7 +309,8 @@ def _fixture_xml(mesh: trimesh.Trimesh, hands: List[HandSpec], geometry: CellGeo
                                 f"the worktable top (z = {geometry.worktable_top_z_m} m)")
         sz = underside_z(mesh, h.position_obj[:2])
         surfaces.append(sz)
-        fixture.extend(_hand_xml(k, h, top_w, module_len, geometry, config, place.quat0, total_product_mass / n))
+        fixture.extend(_hand_xml(k, h, top_w, module_len, geometry, config, place.quat0, total_product_mass / n,
+                                  stage.pad_friction(h)))
         anchor = [h.position_obj[0], h.position_obj[1], sz if sz is not None else h.position_obj[2]]
         seals.append(f'<weld name="seal{k}" body1="hand{k}_pad" body2="object" anchor="{_fmt(anchor)}" '
                      f'solref="{_fmt(config.seal.solref)}" solimp="{_fmt(config.seal.solimp)}" active="false"/>')
@@ -364,7 +366,7 @@ def _tool_xml(geometry: CellGeometry, config: TwinConfig, place: _Placement) -> 
     world = [f'<body name="tool" mocap="true" pos="{_fmt(tool_pos)}" quat="0 1 0 0">'
              f'<site name="tcp" size="0.005"/></body>']
     equal = [f'<weld name="grasp_object" body1="tool" body2="object" solref="{_fmt(config.grip.solref)}" '
-             f'solimp="{_fmt(config.grip.solimp)}" active="false"/>',
+             f'solimp="{_fmt(config.grip.solimp)}" torquescale="{config.grip.torquescale:.9g}" active="false"/>',
              f'<weld name="place" body1="object" solref="{_fmt(config.seal.solref)}" '
              f'solimp="{_fmt(config.seal.solimp)}"/>']
     return world, equal
@@ -482,7 +484,7 @@ def build_model(stage: StageSpec, hands: Sequence[HandSpec], geometry: Optional[
     place = _placement(geometry, hands, object_pose)
 
     assets = [f'<mesh name="object_hull" vertex="{_fmt(mesh.convex_hull.vertices)}"/>']
-    fixture, equal, surfaces = _fixture_xml(mesh, hands, geometry, config, place, total_product_mass)
+    fixture, equal, surfaces = _fixture_xml(stage, hands, geometry, config, place, total_product_mass)
     world = _object_xml(mesh, body_mass, body_cog, hands, surfaces, config, place)
     if comp is not None:
         comp_world, comp_equal = _component_xml(comp, config, place)

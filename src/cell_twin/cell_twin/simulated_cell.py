@@ -62,7 +62,8 @@ class SimulatedCellConfig:
 def stage_specs(product, scenario=None) -> list[StageSpec]:
     """Twin stages from a loaded product (:class:`cell_description.products.Product`): stage s
     carries the component its removal operation takes away (mass and CoG from stages s and s+1;
-    attach strength = the operation's measured peak force, paper Table tab:operational_wrenches).
+    attach strength = the operation's measured peak force, paper Table tab:operational_wrenches);
+    every stage carries the product's ``surface:`` assumptions (pad friction, grip twist torque).
 
     ``scenario`` (:class:`cell_twin.scenario.Scenario`, checked against the product) makes the
     stages what that scenario says is true instead of what the file says (see
@@ -72,7 +73,9 @@ def stage_specs(product, scenario=None) -> list[StageSpec]:
     if scenario is not None:
         check_for_product(scenario, product)
     masses, cogs = component_adjusted(scenario, product)
-    plain = [StageSpec(st.name, str(st.mesh_path), masses[i], cogs[i])
+    surface = dict(surface_friction=getattr(product, "surface_friction", None),
+                   grip_twist_torque_nm=getattr(product, "grip_twist_torque_nm", None))
+    plain = [StageSpec(st.name, str(st.mesh_path), masses[i], cogs[i], **surface)
              for i, st in enumerate(product.stages)]
     truth = true_stage_values(scenario, product)
     specs = []

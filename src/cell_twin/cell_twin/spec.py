@@ -125,6 +125,8 @@ class GripConfig:
     pull_out_force_n: float = 30.0
     max_force_n: float = 200.0
     max_torque_nm: float = 10.0
+    twist_torque_nm: float = 10.0
+    torquescale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -472,6 +474,13 @@ class StageSpec:
         mass_kg: total mass at this stage (including ``component`` if any).
         cog_obj: (3,) CoG of the whole stage, object frame.
         component: the part removed during this stage, or ``None``.
+        surface_friction: the pad <-> product Coulomb friction of this product's surface (the
+            product's ``surface.friction``); when given it replaces every hand's ``friction``
+            (friction belongs to the pair, and the product's surface is what changes between
+            products). ``None``: each hand's own ``friction`` (twin.yaml).
+        grip_twist_torque_nm: the moment about the tool axis at which the gripper's fingers turn
+            on this product (the product's ``surface.grip_twist_torque_nm``); ``None``: the
+            twin's ``grip.twist_torque_nm``.
     """
 
     name: str
@@ -480,6 +489,8 @@ class StageSpec:
     cog_obj: Any
     component: Optional[RemovableComponent] = None
     mesh_scale: float = 1.0
+    surface_friction: Optional[float] = None
+    grip_twist_torque_nm: Optional[float] = None
 
     def __post_init__(self):
         f = f"stage[{self.name}]"
@@ -488,6 +499,12 @@ class StageSpec:
         self.mesh_scale = 1.0
         self.mass_kg = _num(f"{f}.mass_kg", self.mass_kg, positive=True)
         self.cog_obj = _vec(f"{f}.cog_obj", self.cog_obj)
+        if self.surface_friction is not None:
+            self.surface_friction = _num(f"{f}.surface_friction", self.surface_friction, positive=True)
+            if self.surface_friction > 2.0:
+                raise TwinSpecError(f"{f}.surface_friction", self.surface_friction, "must be <= 2")
+        if self.grip_twist_torque_nm is not None:
+            self.grip_twist_torque_nm = _num(f"{f}.grip_twist_torque_nm", self.grip_twist_torque_nm, positive=True)
         if self.component is not None:
             if not isinstance(self.component, RemovableComponent):
                 raise TwinSpecError(f"{f}.component", type(self.component).__name__,
@@ -495,6 +512,17 @@ class StageSpec:
             if self.component.mass_kg >= self.mass_kg:
                 raise TwinSpecError(f"{f}.component.mass_kg", self.component.mass_kg,
                                     f"must be below the stage mass {self.mass_kg} kg")
+
+    def pad_friction(self, hand: "HandSpec") -> float:
+        """The Coulomb friction between ``hand``'s pad and this stage: ``surface_friction`` if the
+        product gives one, else the hand's own ``friction``."""
+        return float(hand.friction if self.surface_friction is None else self.surface_friction)
+
+    def grip(self, config: "TwinConfig") -> "GripConfig":
+        """The grasp limits on this stage: ``config.grip`` with this product's twist torque."""
+        if self.grip_twist_torque_nm is None:
+            return config.grip
+        return dataclasses.replace(config.grip, twist_torque_nm=float(self.grip_twist_torque_nm))
 
     def rest_mass_and_cog(self) -> Tuple[float, np.ndarray]:
         """Mass and CoG of the body without the removable component (the whole stage if none)."""

@@ -142,8 +142,9 @@ class CellTwin:
             "f_suc": np.array([h.f_suc_n for h in self.hands]),
             "t_suc": np.array([h.t_suc_nm for h in self.hands]),
             "r_suc": np.array([h.r_suc_m for h in self.hands]),
-            "mu": np.array([h.friction for h in self.hands]),
+            "mu": np.array([self._stage.pad_friction(h) for h in self.hands]),
         }
+        self._grip = self._stage.grip(self.config)
         self._dt = float(self.model.opt.timestep)
         m, d = self.model, self.data
         if carry is not None:
@@ -302,7 +303,7 @@ class CellTwin:
         gen = w[hit[0]]
         f_w, t_o = body_wrench(d, gen, body)
         t_tcp = t_o + _cross3(d.xpos[body] - d.mocap_pos[ix.tool_mocap], f_w)
-        reason = grip_detach_reason(f_w, t_tcp, d.mocap_quat[ix.tool_mocap], self.config.grip)
+        reason = grip_detach_reason(f_w, t_tcp, d.mocap_quat[ix.tool_mocap], self._grip)
         if reason is None:
             self._grip_over = 0
             return

@@ -18,9 +18,10 @@ def make_twin():
     """make_twin(model="SGB30", mass=1.0, cog=(0,0,0), radius=0.05, positions=None, **kw) -> CellTwin."""
 
     def _make(model="SGB30", mass=1.0, cog=(0.0, 0.0, 0.0), radius=0.05, positions=None, geometry=None,
-              vacuum_on=True, mesh=None, component=None, place=True):
+              vacuum_on=True, mesh=None, component=None, place=True, **surface):
+        # surface: StageSpec's surface_friction / grip_twist_torque_nm (the product's assumptions)
         stage = StageSpec("box", mesh if mesh is not None else trimesh.creation.box(BOX), mass, cog,
-                          component=component)
+                          component=component, **surface)
         pos = positions if positions is not None else triangle(radius)
         models = model if isinstance(model, (list, tuple)) else [model] * len(pos)
         hands = [HandSpec.from_model(i, m, p, vacuum_on=vacuum_on) for i, (m, p) in enumerate(zip(models, pos))]

@@ -81,3 +81,33 @@ def test_trial_peaks_smooth_over_the_window_and_ignore_post_termination_samples(
     assert 9.0 < pk["Fx"] < 10.0                            # smoothed ramp end sits just below 10 N
     assert pk["Mz"] == pytest.approx(pk["Fx"] / 5.0, rel=0.02)
     assert pk["M"] == pytest.approx(pk["Mz"], rel=1e-6)
+
+
+def test_a_products_grip_twist_torque_ends_the_twist_at_the_gripper(make_twin):
+    """The same twist as above on a product whose grip turns at 0.6 N*m (below the hands' slip):
+    the fingers let go there (reason twist_torque_nm), the hands keep their seals; a bending
+    moment about the TCP does not count against the twist limit."""
+    twin = make_twin("SGB30", mass=1.0, grip_twist_torque_nm=0.6)
+    trial = directional_load(twin, "a-p", rate_rad_s=0.2)
+    assert trial.termination == "gripper-detached" and not trial.lost
+    detach = [e for e in trial.events if e.kind == "grip-detach"]
+    assert [e.reason for e in detach] == ["twist_torque_nm"]
+    assert abs(detach[0].wrench[5]) == pytest.approx(0.6, rel=0.05)   # the TCP's moment about the tool axis
+    assert twin.sealed() == [True, True, True]
+    assert trial.peaks()["Mz"] < 0.6 * 1.05
+    tilt = directional_load(make_twin("SGB30", mass=1.0, grip_twist_torque_nm=0.6), "b-p", rate_rad_s=0.2)
+    assert all(e.reason != "twist_torque_nm" for e in tilt.events if e.kind == "grip-detach")
+
+
+def test_the_products_surface_friction_sets_the_twins_lateral_slip(make_twin):
+    """x-p on the same layout with the product's friction 0.2 and 0.4: the slip peak grows by the
+    friction's change times the summed preload 3 (F_suc + W/3) (the seal rule), and stays under it."""
+    peaks = {}
+    for mu in (0.2, 0.4):
+        twin = make_twin("SGB30", mass=1.0, surface_friction=mu)
+        trial = directional_load(twin, "x-p", rate_m_s=0.01)
+        assert trial.reason == "slip"
+        peaks[mu] = trial.peaks()["F"]
+    preload = 3 * (twin.hands[0].f_suc_n + G / 3)
+    assert (peaks[0.4] - peaks[0.2]) / 0.2 == pytest.approx(preload, rel=0.05)
+    assert peaks[0.4] < 0.4 * preload

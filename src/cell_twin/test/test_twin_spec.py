@@ -67,3 +67,27 @@ def test_duplicate_hand_ids_are_rejected():
     hands = [HandSpec.from_model(0, "SGB20", (0.0, 0.0, -0.02)), HandSpec.from_model(0, "SGB20", (0.05, 0, -0.02))]
     with pytest.raises(TwinSpecError, match="distinct"):
         CellTwin(stage, hands)
+
+
+@pytest.mark.parametrize("field, value", [("surface_friction", 0.0), ("surface_friction", 2.5),
+                                          ("surface_friction", "rough"), ("surface_friction", True),
+                                          ("grip_twist_torque_nm", -1.0)])
+def test_a_stages_surface_assumptions_are_checked(field, value):
+    with pytest.raises(TwinSpecError) as ei:
+        StageSpec("box", trimesh.creation.box((0.1, 0.1, 0.02)), 0.5, (0, 0, 0), **{field: value})
+    assert field in str(ei.value)
+
+
+def test_the_twins_stages_carry_the_products_surface():
+    from cell_description.products import load_product
+    from cell_twin.simulated_cell import stage_specs
+
+    p = load_product("shaver")
+    specs = stage_specs(p)
+    assert {s.surface_friction for s in specs} == {p.surface_friction}
+    assert {s.grip_twist_torque_nm for s in specs} == {p.grip_twist_torque_nm}
+    hand = HandSpec.from_model(0, "SGB30", (0, 0, 0))
+    assert specs[0].pad_friction(hand) == p.surface_friction != hand.friction
+    assert specs[0].grip(TwinConfig.default()).twist_torque_nm == p.grip_twist_torque_nm
+    plain = StageSpec("box", trimesh.creation.box((0.1, 0.1, 0.02)), 0.5, (0, 0, 0))
+    assert plain.pad_friction(hand) == hand.friction and plain.grip(TwinConfig.default()) is TwinConfig.default().grip

@@ -47,12 +47,12 @@ def edge_margin(point, verts, radius):
 
 @pytest.fixture
 def make_product(tmp_path):
-    """Factory: ``make_product(stages, evaluator=None, models=None, name="plate")`` writes a product
+    """Factory: ``make_product(stages, evaluator=None, models=None, name="plate", surface=None)`` writes a product
     folder and returns its path. Each stage dict may hold ``mesh`` (a trimesh), ``mass_kg``,
     ``cog_m``, ``operations``; defaults: a 0.2 m plate, 1 kg, CoG at the origin, no operation."""
     counter = {"n": 0}
 
-    def make(stages, evaluator=None, models=None, name="plate"):
+    def make(stages, evaluator=None, models=None, name="plate", surface=None):
         counter["n"] += 1
         folder = tmp_path / f"{name}{counter['n']}"
         (folder / "meshes").mkdir(parents=True)
@@ -68,6 +68,8 @@ def make_product(tmp_path):
                 "stages": st_out}
         if models is not None:
             data["models"] = models
+        if surface is not None:
+            data["surface"] = surface
         (folder / "product.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
         return folder
 

@@ -148,3 +148,19 @@ def test_a_products_own_row_may_set_its_friction(make_product):
             "SGB30"]
     ev = load_evaluator(make_product([{}], models=rows))
     assert ev.friction.tolist() == pytest.approx([0.5, 0.2])
+
+
+def test_the_products_surface_friction_is_the_models_slip_friction(make_product, shapes):
+    """A product's ``surface.friction`` replaces every model's mu_s in the evaluator, and the
+    predicted x-p slip limit of a plate on three SGB30 is that friction on the summed preload
+    M g + 3 F_suc (alpha_sf = 1): 0.2 -> 0.5 scales it by 2.5."""
+    pos = np.asarray(shapes.triangle(0.12), float)
+    limits = {}
+    for mu in (0.2, 0.5):
+        ev = load_evaluator(make_product([{}], surface={"friction": mu, "source": "a test"}))
+        assert ev.friction.tolist() == pytest.approx([mu] * len(ev.models))
+        lim = {d.direction: d for d in dl.layout_directional_limits(ev, pos, [2, 2, 2], alpha_sf=1.0)[0]}
+        assert lim["x-p"].check == "slip"
+        limits[mu] = lim["x-p"].limit
+        assert limits[mu] == pytest.approx(mu * (1.0 * G0 + 3 * 57.0), rel=1e-3)
+    assert limits[0.5] / limits[0.2] == pytest.approx(2.5, rel=1e-3)

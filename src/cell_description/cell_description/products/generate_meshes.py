@@ -198,6 +198,10 @@ def screwdriver() -> Dict:
                            components=[comps[k].name for k in keys]))
     return dict(
         name="screwdriver",
+        surface=dict(friction=0.19, source=(
+            "fitted, not measured: the twin's lateral slip (F ~ 238 N x mu on the planned layout) "
+            "least-squares in log to the paper's |dF| of x-p, x-n, y-p, y-n (Table "
+            "tab:directional_limits, geometric mean 44.99 N); BENCHMARKS.md 'Predicted directional limits'")),
         description="Panasonic-like cordless screwdriver, L-shaped, lying on its side; 7 housing screws along +z.",
         stages=stages, meshes=stage_meshes,
         notes=textwrap.dedent("""\
@@ -258,6 +262,12 @@ def shaver() -> Dict:
                            components=[comps[k].name for k in keys]))
     return dict(
         name="shaver",
+        surface=dict(friction=0.76, grip_twist_torque_nm=2.6, source=(
+            "fitted, not measured: friction = the twin's lateral slip (F ~ 90 N x mu on the planned "
+            "layout) least-squares in log to the paper's |dF| of x-p, x-n, y-p, y-n (geometric mean "
+            "68.15 N); grip twist = the twin's a-p/a-n (|dM| ~ 0.67 x the grip's twist torque) to the "
+            "paper's 1.51/2.01 N*m, whose small |dF| (7.82/11.45 N) says the hands did not slip "
+            "(Table tab:directional_limits); BENCHMARKS.md 'Predicted directional limits'")),
         description="Panasonic-like electric shaver, elongated, lying on its back; head at +x.",
         stages=stages, meshes=stage_meshes,
         notes=textwrap.dedent("""\
@@ -289,6 +299,13 @@ def render_yaml(prod: Dict) -> str:
     L.append("# models: left out = every model of the hand catalogue (cell_description/data/hands.yaml,")
     L.append("# paper Table tab:sgb_models), in catalogue order")
     L.append("evaluator: {}                # per-product overrides of config/planner.yaml (same nesting)")
+    surf = prod.get("surface")
+    if surf:
+        L.append("surface:                     # ASSUMED contact parameters of this product (see `source`)")
+        L.append(f"  friction: {surf['friction']:g}               # pad <-> product Coulomb friction (planner slip, twin pads)")
+        if surf.get("grip_twist_torque_nm") is not None:
+            L.append(f"  grip_twist_torque_nm: {surf['grip_twist_torque_nm']:g}    # the gripper's fingers turn on the product beyond this")
+        L.append(f"  source: \"{surf['source']}\"")
     L.append("stages:")
     for st in prod["stages"]:
         L.append(f"  - name: {st['name']}")

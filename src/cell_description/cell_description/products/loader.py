@@ -99,6 +99,12 @@ class Product:
     evaluator_overrides: Dict[str, Any]
     stages: List[Stage]
     spec: ProductSpec = field(repr=False)
+    #: the ``surface:`` block's pad friction, or ``None`` (each model's catalogue ``mu_s``)
+    surface_friction: Optional[float] = None
+    #: the ``surface:`` block's grip twist torque [N*m], or ``None`` (the twin's default)
+    grip_twist_torque_nm: Optional[float] = None
+    #: where the ``surface:`` values come from ("" without the block)
+    surface_source: str = ""
 
     @property
     def n_stages(self) -> int:
@@ -245,9 +251,11 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
         raise ProductError(format_validation_error(str(path), exc)) from None
     folder = path.parent
     m = spec.models
+    surf = spec.surface
+    # a product's surface friction is the pad <-> product friction of every model on it
+    friction = np.array([x.friction if surf is None else surf.friction for x in m])
     models = ModelTable(tuple(x.name for x in m), np.array([x.r_suc_m for x in m]), np.array([x.r_phy_m for x in m]),
-                        np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]),
-                        np.array([x.friction for x in m]))
+                        np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]), friction)
     stages = []
     for i, st in enumerate(spec.stages):
         mesh_path = (folder / st.mesh).resolve()
@@ -259,4 +267,8 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
                                  float(op.torque_nm), getattr(op, "component", "")))
         mass, cog, computed = _mass_properties(st, v, f, f"{path}: stages.{i}")
         stages.append(Stage(i, st.name, mesh_path, mass, cog, tuple(ops), v, f, computed))
-    return Product(spec.name, spec.description, folder, path, models, dict(spec.evaluator), stages, spec)
+    return Product(spec.name, spec.description, folder, path, models, dict(spec.evaluator), stages, spec,
+                   surface_friction=None if surf is None else float(surf.friction),
+                   grip_twist_torque_nm=None if surf is None or surf.grip_twist_torque_nm is None
+                   else float(surf.grip_twist_torque_nm),
+                   surface_source="" if surf is None else surf.source)

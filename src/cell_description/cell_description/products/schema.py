@@ -92,6 +92,29 @@ class StageSpec(_Strict):
         return v
 
 
+class SurfaceSpec(_Strict):
+    """Optional ``surface:`` block: what this product's surface does in contact, an ASSUMPTION with
+    its ``source`` (not a datasheet value).
+
+    ``friction``: pad <-> product Coulomb friction; replaces every hand model's ``mu_s`` (friction
+    belongs to the pair, and what changes between products is the product's surface), in the
+    planner's slip check and in the twin's pads. ``grip_twist_torque_nm`` (optional): the moment
+    about the gripper's axis at which its fingers turn on this product (the twin's
+    ``grip.twist_torque_nm``, which applies where this is left out)."""
+
+    # strict: a quoted "0.3" or a boolean is a mistake in the file, not a number
+    friction: float = Field(gt=0, le=2, allow_inf_nan=False, strict=True)
+    grip_twist_torque_nm: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False, strict=True)
+    source: str = Field(min_length=1)
+
+    @field_validator("source")
+    @classmethod
+    def _source_text(cls, v):
+        if not v.strip():
+            raise ValueError("source must say where the value comes from (a measurement, a fit, a handbook)")
+        return v
+
+
 class ProductSpec(_Strict):
     """A whole ``product.yaml``."""
 
@@ -101,6 +124,8 @@ class ProductSpec(_Strict):
     units: Literal["SI"]
     models: List[ModelSpec] = Field(default_factory=_catalogue_rows, min_length=1)
     evaluator: Dict[str, Any] = Field(default_factory=dict)
+    #: left out: each hand model's catalogue ``mu_s`` and the twin's grip defaults
+    surface: Optional[SurfaceSpec] = None
     stages: List[StageSpec] = Field(min_length=1)
 
     @model_validator(mode="after")

@@ -34,6 +34,11 @@ grip:                          # tool grasp = weld mocap tool <-> grasped body (
   pull_out_force_n: 30.0       # pulled along -tool z (out of the fingers) beyond this -> gripper detaches (paper z-p: ~28-32 N)
   max_force_n: 200.0           # any force beyond this -> fingers slip, gripper detaches
   max_torque_nm: 10.0          # any moment about the TCP beyond this -> gripper detaches
+  twist_torque_nm: 10.0        # moment about the tool axis beyond this -> the fingers turn on the product;
+                               # a product's surface.grip_twist_torque_nm replaces it (the shaver: 2.6,
+                               # fitted to the paper's a-p/a-n; the screwdriver's twist ends by slip)
+  torquescale: 1.0             # the grasp weld's rotational stiffness relative to its translation (MuJoCo
+                               # weld torquescale); < 1 lets the product pitch in the fingers
 
 attach:                        # removable component = weld component <-> object, broken when |F| > attach_strength_n
   solref: [0.004, 1.0]
@@ -46,9 +51,10 @@ support:                       # SupportState thresholds (see README "Support st
 
 hand_defaults:                 # used by every model unless the model overrides the key
   damping_ratio: 0.7           # of each pad's axial / lateral / angular spring against its share of the object
-  friction: 0.2                # pad <-> product Coulomb friction; calibrated, not measured: with it three
-                               # SGB30 hands under the screwdriver slip at ~50 N laterally, inside the
-                               # paper's 37-56 N (Table tab:directional_limits); 0.6 gave ~150 N
+  friction: 0.2                # pad <-> product Coulomb friction where the product gives none (the
+                               # catalogue's mu_s); a product's surface.friction replaces it for every
+                               # hand (built-ins: screwdriver 0.19, shaver 0.76, fitted to the paper's
+                               # translations, Table tab:directional_limits; see their product.yaml)
   stroke_down_m: 0.015         # pad travel below its planned height (compression stroke)
   stroke_up_m: 0.010           # pad travel above its planned height (balloon stretch)
   lateral_travel_m: 0.015

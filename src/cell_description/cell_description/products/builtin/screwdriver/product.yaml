@@ -18,6 +18,9 @@ units: SI
 # models: left out = every model of the hand catalogue (cell_description/data/hands.yaml,
 # paper Table tab:sgb_models), in catalogue order
 evaluator: {}                # per-product overrides of config/planner.yaml (same nesting)
+surface:                     # ASSUMED contact parameters of this product (see `source`)
+  friction: 0.19               # pad <-> product Coulomb friction (planner slip, twin pads)
+  source: "fitted, not measured: the twin's lateral slip (F ~ 238 N x mu on the planned layout) least-squares in log to the paper's |dF| of x-p, x-n, y-p, y-n (Table tab:directional_limits, geometric mean 44.99 N); BENCHMARKS.md 'Predicted directional limits'"
 stages:
   - name: intact
     # components present: upper housing, lower housing (with chuck, gearbox and battery pack), battery pack (inside the grip), chuck and gearbox, motor with its cradle, circuit board

@@ -14,6 +14,10 @@ units: SI
 # models: left out = every model of the hand catalogue (cell_description/data/hands.yaml,
 # paper Table tab:sgb_models), in catalogue order
 evaluator: {}                # per-product overrides of config/planner.yaml (same nesting)
+surface:                     # ASSUMED contact parameters of this product (see `source`)
+  friction: 0.76               # pad <-> product Coulomb friction (planner slip, twin pads)
+  grip_twist_torque_nm: 2.6    # the gripper's fingers turn on the product beyond this
+  source: "fitted, not measured: friction = the twin's lateral slip (F ~ 90 N x mu on the planned layout) least-squares in log to the paper's |dF| of x-p, x-n, y-p, y-n (geometric mean 68.15 N); grip twist = the twin's a-p/a-n (|dM| ~ 0.67 x the grip's twist torque) to the paper's 1.51/2.01 N*m, whose small |dF| (7.82/11.45 N) says the hands did not slip (Table tab:directional_limits); BENCHMARKS.md 'Predicted directional limits'"
 stages:
   - name: intact
     # components present: upper cover, lower body, head with motor and blades, battery, circuit board
