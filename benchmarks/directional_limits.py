@@ -10,7 +10,11 @@ figures), prints per directional test: the model's predicted limit
 tab:directional_limits): |dF| [N] for x/y/z, |dM| [N*m] for a/b/c, the highlighted columns. Then the
 twin's deviation from the paper, and Spearman's rank correlation of predicted vs twin, predicted vs
 paper and twin vs paper over the 5 translations, the 6 rotations, and over all 11 with each value
-divided by its group's mean (so newtons and newton-metres can share one ranking).
+divided by its group's mean (so newtons and newton-metres can share one ranking); "predicted_push"
+is the model's limit capped by the gripper's own limits (pull-out for z-p, the product's grip twist
+torque for a-p/a-n), which end those tests before the fixture does. The twin runs with the
+product's ``surface:`` assumptions (pad friction, grip twist torque), and the paper's translations
+are split into their horizontal and vertical force components.
 
 Usage:
     .venv/bin/python benchmarks/directional_limits.py [--products screwdriver shaver] [--twin-config FILE]
@@ -108,6 +112,12 @@ def main() -> int:
         pred1 = layout_directional_limits(ev, pos, mdl, slip=True, alpha_sf=1.0)[0]
         pred_a = layout_directional_limits(ev, pos, mdl, slip=True)[0]
         prod = ev.product
+        # the loading interface's own limits (the gripper's, not the fixture's): the test's peak
+        # cannot exceed them; "predicted+grip" is the model's limit capped by them
+        from cell_twin import TwinConfig
+        grip = (twin_config or TwinConfig.default()).grip
+        twist = grip.twist_torque_nm if prod.grip_twist_torque_nm is None else prod.grip_twist_torque_nm
+        push = {"z-p": grip.pull_out_force_n, "a-p": twist, "a-n": twist}
         print(f"\n{product}: surface friction {prod.surface_friction}, grip twist torque "
               f"{prod.grip_twist_torque_nm} N*m (None: the catalogue's mu_s / twin.yaml), source: "
               f"{prod.surface_source or '-'}")
@@ -128,7 +138,8 @@ def main() -> int:
             print(f"{t.name:4s} {unit:4s} {p1.limit:8.2f} {why:>11s} {pa.limit:8.2f} {tw[0]:7.2f} {end:>22s} "
                   f"{paper[t.name]:6.2f} {ratio * 100:+9.1f}%")
             rows.append(dict(direction=t.name, unit=unit, predicted=p1.limit, predicted_check=p1.check,
-                             predicted_alpha=pa.limit, twin=tw[0], twin_end=end, paper=paper[t.name]))
+                             predicted_alpha=pa.limit, twin=tw[0], twin_end=end, paper=paper[t.name],
+                             predicted_push=min(p1.limit, push.get(t.name, float("inf")))))
         print("translations split into horizontal hypot(|dFx|, |dFy|) and vertical |dFz| (peaks of components):")
         for name, (fx, fy, fz) in PAPER_F_COMPONENTS[product].items():
             line = f"  {name}: paper horizontal {np.hypot(fx, fy):6.2f} N, vertical {fz:6.2f} N"
@@ -147,7 +158,8 @@ def main() -> int:
                 vals += [r[key] / m for r in g]
             return vals
 
-        pairs = (("predicted", "twin"), ("predicted", "paper"), ("twin", "paper"))
+        pairs = (("predicted", "twin"), ("predicted_push", "twin"), ("predicted", "paper"),
+                 ("predicted_push", "paper"), ("twin", "paper"))
         for a, b in pairs:
             if twin is None and "twin" in (a, b):
                 continue

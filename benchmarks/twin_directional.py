@@ -51,7 +51,10 @@ def load_stage0(product: str):
     try:
         data = yaml.safe_load((folder / "product.yaml").read_text())
         s0 = data["stages"][0]
-        return StageSpec(f"{product}:{s0['name']}", str(folder / s0["mesh"]), float(s0["mass_kg"]), s0["cog_m"])
+        surface = data.get("surface") or {}        # the product's contact assumptions, if any
+        return StageSpec(f"{product}:{s0['name']}", str(folder / s0["mesh"]), float(s0["mass_kg"]), s0["cog_m"],
+                         surface_friction=surface.get("friction"),
+                         grip_twist_torque_nm=surface.get("grip_twist_torque_nm"))
     except (OSError, KeyError, TypeError, ValueError) as exc:
         print(f"# {product}: product folder not usable ({exc}); using a 0.2 x 0.04 x 0.04 m box")
         box = trimesh.creation.box((0.2, 0.04, 0.04))

@@ -8,10 +8,11 @@
 #   mu_s      OPTIONAL, ASSUMED (not in the datasheet nor the paper): pad <-> product Coulomb
 #             friction. A hand slips when its shear exceeds mu_s (f_i + F_suc/alpha_sf) (planner,
 #             physics.slip and the directional limits) or mu_s (F_n + F_suc) (twin seal). Source: the
-#             twin's pad friction, cell_twin/data/twin.yaml hand_defaults.friction (0.2, set so the
-#             twin's lateral slip of the screwdriver lies in the paper's 37-56 N, Table
-#             tab:directional_limits); rubber on ABS is typically 0.3-0.8, the vacuum pad's skirt
-#             carries most of the normal load on a small area. Absent -> 0.2 (hands.DEFAULT_FRICTION).
+#             twin's pad friction, cell_twin/data/twin.yaml hand_defaults.friction (0.2); rubber on
+#             ABS is typically 0.3-0.8, the vacuum pad's skirt carries most of the normal load on a
+#             small area. Absent -> 0.2 (hands.DEFAULT_FRICTION). A product's `surface.friction`
+#             (product.yaml) replaces it on that product: friction belongs to the pair, and the
+#             built-in products carry values fitted to the paper's Table tab:directional_limits.
 # Products refer to these by name (a product.yaml without `models:` uses all of them, in this
 # order); the planner's model indices follow this order. The twin adds its own assumed
 # compliance per model in cell_twin/data/twin.yaml. Read with cell_description.hands.
