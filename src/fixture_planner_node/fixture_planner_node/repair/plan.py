@@ -30,7 +30,7 @@ from ..physics.evaluator import Evaluator, LayoutReport
 from ..validation import check_layout_fits
 from .config import RepairConfig, repair_config
 from .measured import Measured, MeasuredError, StageProperties, stage_properties
-from .search import Candidate, search_repair
+from .search import RETRACTED_XY, Candidate, search_repair
 from .weak import capacity_scale, weak_mask
 
 #: exit code of ``fixture-planner repair`` when no change within the configured costs makes the
@@ -86,6 +86,22 @@ def _check_request(ev: Evaluator, layout: Layout, from_stage: Any, measured: Mea
         if hid not in layout.ids:
             raise MeasuredError(f"{measured.source}: weak_hands.{k}: the layout has no hand {hid}")
     return s
+
+
+def _retracted_already(ev: Evaluator, layout: Layout, cfg: RepairConfig) -> List[int]:
+    """Indices of the hands that a previous repair retracted: listed in the layout's
+    ``retracted_hands``, or with a z more than half ``retract_drop_m`` below the stage-0 surface at
+    their x, y (what is left of a retraction once the layout went through a FixtureLayout message)."""
+    listed = layout.extra.get("retracted_hands", [])
+    if not isinstance(listed, list) or not all(isinstance(h, int) and not isinstance(h, bool) for h in listed):
+        raise LayoutError(f"{layout.source}: retracted_hands: must be a list of hand ids (got {listed!r})")
+    for k, hid in enumerate(listed):
+        if hid not in layout.ids:
+            raise LayoutError(f"{layout.source}: retracted_hands.{k}: the layout has no hand {hid}")
+    surf0 = ev.stages[0].surface
+    idx, _ = surf0.map_to_good(layout.positions[:, :2], np.inf)
+    low = layout.positions[:, 2] < surf0.g_points[idx, 2] - 0.5 * cfg.retract_drop_m
+    return [i for i in range(3) if layout.ids[i] in listed or bool(low[i])]
 
 
 def _report_dict(rep: LayoutReport, stages: Sequence[int]) -> List[Dict[str, Any]]:
@@ -146,6 +162,10 @@ def repair_layout(evaluator: Evaluator, layout: Layout, from_stage: int, measure
     ids = list(layout.ids)
     base_mdl = layout.model_indices(ev.models.names)
     base_pos = np.asarray(layout.positions, float)
+    pre = _retracted_already(ev, layout, cfg)
+    base_eval = base_pos.copy()
+    for i in pre:
+        base_eval[i, :2] = RETRACTED_XY
     weak = weak_mask(ids, measured.weak_hands)
     thr = cfg.min_stage_quality
     w = ev.config.objective.weights(weights)
@@ -160,12 +180,14 @@ def repair_layout(evaluator: Evaluator, layout: Layout, from_stage: int, measure
         sc = capacity_scale(weak, mdl != base_mdl, cfg.weak_hands)
         return ev.evaluate_stages(pos[None], mdl[None], stages, w, sc)
 
-    before_rep = report(base_pos, base_mdl)
+    before_rep = report(base_eval, base_mdl)
     before_rows = _report_dict(before_rep, stages)
-    before = scores(base_pos, base_mdl)
+    before = scores(base_eval, base_mdl)
     problems = _diagnose(before_rows, thr)
     feasible_before = bool(before.all_feasible[0])
     weak_txt = f"; weak hands {measured.weak_hands}" if measured.weak_hands else ""
+    if pre:
+        weak_txt += f"; hands {[ids[i] for i in pre]} retracted already (out of contact)"
     meas_txt = ", ".join(f"stage {p.index}: {p.mass_kg:.3f} kg (file {p.file_mass_kg:.3f}), CoG "
                          f"({p.cog_m[0] * 1e3:.1f}, {p.cog_m[1] * 1e3:.1f}) mm "
                          f"(file ({p.file_cog_m[0] * 1e3:.1f}, {p.file_cog_m[1] * 1e3:.1f}))"
@@ -178,7 +200,8 @@ def repair_layout(evaluator: Evaluator, layout: Layout, from_stage: int, measure
                   f"properties{weak_txt}, lowest quality {float(before.quality.min()):.3f} >= min_stage_quality "
                   f"{thr:g} ({meas_txt})")
     else:
-        outcome = search_repair(ev, stages, base_pos, base_mdl, weak, cfg, w, seed, progress, should_stop, s0)
+        outcome = search_repair(ev, stages, base_eval, base_mdl, weak, cfg, w, seed, progress, should_stop, s0,
+                                pre)
         chosen = outcome.best
         if chosen is None and outcome.fallback is not None and not feasible_before:
             chosen = outcome.fallback          # feasible again, if not of the quality asked for
@@ -199,21 +222,25 @@ def repair_layout(evaluator: Evaluator, layout: Layout, from_stage: int, measure
                       f"{s0}..{stages[-1]}, lowest quality {chosen.min_quality:.3f}{q}. {head}")
 
     if chosen is None:
-        pos_eval, mdl_out = base_pos, base_mdl
-        moved, changed, retracted, cost = [], [], [], 0.0
+        pos_eval, mdl_out = base_eval, base_mdl
+        moved, changed, new_out, cost = [], [], [], 0.0
     else:
         pos_eval, mdl_out = chosen.positions, chosen.models
         moved = [ids[i] for i in chosen.change.move]
         changed = [ids[i] for i in chosen.change.model]
-        retracted = [ids[i] for i in chosen.change.retract]
+        new_out = list(chosen.change.retract)
         cost = chosen.change.cost
+    still_out = [i for i in pre if ids[i] not in moved]       # retracted before and not moved back
+    retracted = sorted(ids[i] for i in still_out + new_out)
     success = (chosen is not None) or (not problems) or (feasible_before and outcome is not None
                                                          and not outcome.cancelled)
     rep = report(pos_eval, mdl_out) if chosen is not None else before_rep
     after = scores(pos_eval, mdl_out) if chosen is not None else before
     pos_out = np.asarray(pos_eval, float).copy()
     surf0 = ev.stages[0].surface
-    for i in (chosen.change.retract if chosen is not None else ()):
+    for i in still_out:
+        pos_out[i] = base_pos[i]
+    for i in new_out:
         pos_out[i] = base_pos[i]
         idx, _ = surf0.map_to_good(base_pos[i, :2][None], np.inf)
         pos_out[i, 2] = float(surf0.g_points[idx[0], 2]) - cfg.retract_drop_m
@@ -232,6 +259,7 @@ def repair_layout(evaluator: Evaluator, layout: Layout, from_stage: int, measure
         "repair": {
             "from_stage": s0, "checked_stages": stages, "repaired": chosen is not None, "feasible": bool(success),
             "stage_properties": [p.to_dict() for p in props], "weak_hands": list(measured.weak_hands),
+            "retracted_before": [ids[i] for i in pre],
             "weak_hand_model": cfg.weak_hands.model_dump(), "min_stage_quality": thr,
             "before": {"stages": before_rows, "J": float(before.J[0]), "problems": problems},
             "tried": [] if outcome is None else outcome.tried,

@@ -94,22 +94,26 @@ class SearchOutcome:
     seconds: float = 0.0
 
 
-def change_sets(cfg: RepairConfig, from_stage: int, min_active_hands: int) -> List[ChangeSet]:
+def change_sets(cfg: RepairConfig, from_stage: int, min_active_hands: int,
+                retracted: Sequence[int] = ()) -> List[ChangeSet]:
     """Every change set within ``cfg.max_cost``, cheapest first (ties: fewer model changes, then
     fewer moves). A retraction is offered only where the stages still to come allow
-    ``min_active_hands`` <= 2 (stage 0 needs all three hands)."""
+    ``min_active_hands`` <= 2 (stage 0 needs all three hands) and no hand is retracted already;
+    a hand ``retracted`` already can be moved (back into contact elsewhere), not re-modelled."""
     c = cfg.costs
     hands = range(3)
+    out_already = set(int(i) for i in retracted)
     retracts = [()]
-    if from_stage >= 1 and min_active_hands <= 2:
+    if from_stage >= 1 and min_active_hands <= 2 and not out_already:
         retracts += [(i,) for i in hands]
     out = []
     for r in retracts:
         rest = [i for i in hands if i not in r]
         for nm in range(0, min(cfg.max_moved_hands, len(rest)) + 1):
             for mv in itertools.combinations(rest, nm):
-                for nc in range(0, len(rest) + 1):
-                    for md in itertools.combinations(rest, nc):
+                models = [i for i in rest if i not in out_already or i in mv]
+                for nc in range(0, len(models) + 1):
+                    for md in itertools.combinations(models, nc):
                         if not (r or mv or md):
                             continue
                         cost = c.height_per_hand * len(r) + c.move_per_hand * len(mv) + c.model_per_hand * len(md)
@@ -299,20 +303,21 @@ class _Search:
 def search_repair(ev: Evaluator, stages: Sequence[int], positions: np.ndarray, models: np.ndarray,
                   weak: np.ndarray, cfg: RepairConfig, weights=None, seed: int = 0,
                   progress: Optional[Progress] = None, should_stop: Optional[Callable[[], bool]] = None,
-                  from_stage: Optional[int] = None) -> SearchOutcome:
+                  from_stage: Optional[int] = None, retracted: Sequence[int] = ()) -> SearchOutcome:
     """Search the change sets cheapest first; stop after the first cost level with an acceptable
     candidate (its best J is :attr:`SearchOutcome.best`).
 
     Args:
         ev: the evaluator under the measured properties. stages: the stages still to come.
-        positions: (3, 3) the current layout [m]. models: (3,) its model indices.
+        positions: (3, 3) the current layout [m] (a hand retracted already at :data:`RETRACTED_XY`).
+        models: (3,) its model indices. retracted: indices of the hands retracted already.
         weak: (3,) the weak hands. cfg: the ``repair:`` configuration. weights: objective preset.
         seed: sub-sampling seed. progress: ``progress(phase, fraction, evaluated)``.
         should_stop: polled between batches; True ends the search (``cancelled``).
     """
     t0 = time.monotonic()
     s0 = min(stages) if from_stage is None else from_stage
-    sets = change_sets(cfg, s0, ev.config.geometry.min_active_hands)
+    sets = change_sets(cfg, s0, ev.config.geometry.min_active_hands, retracted)
     srch = _Search(ev, stages, positions, models, weak, cfg, weights, seed, progress, should_stop)
     out = SearchOutcome(None, None, 0)
     level_best: Optional[Candidate] = None

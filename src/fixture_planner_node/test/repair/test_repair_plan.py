@@ -141,6 +141,12 @@ def test_a_weak_hand_is_retracted_when_that_suffices(make_product, shapes):
     res2 = repair_layout(ev2, lay, 1, weak)
     assert res2.success and res2.retracted_hands == [] and res2.changed_models == [3] and res2.cost == 5.0
     assert _independent(ev.product, {}, res2.layout, [1])[0][0]
+    # the next stage's re-check keeps hand 3 out of contact, also once the layout went through a
+    # FixtureLayout message (hands only: the lowered z says it)
+    hands_only = layout_from_dict({"product": "plate", "hands": res.layout["hands"]})
+    again = repair_layout(ev, hands_only, 1, weak)
+    assert again.success and not again.repaired and again.retracted_hands == [3]
+    assert "retracted already" in again.reason and again.layout["hands"] == res.layout["hands"]
     # from stage 0 (all three hands needed) nothing may be retracted
     res0 = repair_layout(ev, lay, 0, weak)
     assert res0.retracted_hands == []
@@ -180,6 +186,8 @@ def test_bad_requests_are_refused(shaver, evaluators):
         repair_layout(ev, other, 1, m)
     with pytest.raises(MeasuredError, match=r"weak_hands.0: the layout has no hand 5"):
         measured_from_dict({"stages": {}, "weak_hands": [5]}, ev.product, lay.ids)
+    with pytest.raises(Exception, match=r"L.json: retracted_hands.0: the layout has no hand 7"):
+        repair_layout(ev, layout_from_dict(dict(lay.to_dict(), retracted_hands=[7]), "L.json"), 1, m)
     # a repaired layout is in use from its stage: repairing it again from an earlier one is refused
     res = repair_layout(ev, lay, 2, measured_from_dict(_shift(ev.product, 2, 0.0, -0.012), ev.product))
     with pytest.raises(RepairRequestError, match="stage already done"):
