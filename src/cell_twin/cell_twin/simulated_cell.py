@@ -3,7 +3,9 @@
 This is the physical world the unchanged cell nodes talk to, through their real protocols:
 
 - the DynPick emulator on a pty, whose wrench is the twin's F/T sensor under the fixture
-  (the `ft_sensor` node reads it like the real sensor);
+  (the `ft_sensor` node reads it like the real sensor); from a layout until the first vacuum it
+  reads the empty fixture (the operator puts the product on just before the grip), the baseline
+  the cell weighs the product against;
 - the CANopen height modules and vacuum I/O (balloon_hand_io's VirtualFixture) on a python-can
   bus: the valves the `balloon_hand_io` node commands switch the twin's suction on and off, and
   the twin's seal state is what makes vacuum build in the simulated vacuum line;
@@ -167,6 +169,9 @@ class SimulatedCell:
         self._grasped = False
         self.lag_s = 0.0
         self._events_logged = 0
+        # the fixture is set up empty: the product goes on the hands just before they grip, so
+        # from a layout until the first vacuum the sensor reads the empty fixture (the baseline)
+        self.product_on_fixture = False
 
     # ------------------------------------------------------------------ life cycle
     def start(self) -> "SimulatedCell":
@@ -208,7 +213,8 @@ class SimulatedCell:
             self._q = np.asarray(q, float).copy()
 
     def set_layout(self, layout: dict, timeout_s: float = 30.0) -> str:
-        """Place the product at the current stage on hands at the layout's positions.
+        """Place the product at the current stage on hands at the layout's positions. Until a
+        hand's vacuum goes on the F/T sensor reads the empty fixture (``product_on_fixture``).
 
         A layout whose hands differ from those the product lies on is a reconfiguration (a
         repair): the hands move only while the Hand-E holds the product clear of them (no seal).
@@ -221,7 +227,10 @@ class SimulatedCell:
         twin = self.twin
         if twin is None or self._layout is None or _same_hands(layout, self._layout):
             self._pending_layout = None
-            return self._build(layout, self.stage, None)
+            text = self._build(layout, self.stage, None)
+            # the fixture is set up empty: the product goes on just before the grip
+            self.product_on_fixture = any(self.twin.vacuum())
+            return text
         self._pending_layout = layout
         moved = self._relocate_if_held(twin)
         if moved:
@@ -337,8 +346,10 @@ class SimulatedCell:
                 if n:
                     twin.step(n)
                     self._log_events(twin)
-                force, torque = twin.sensor_wrench()
-                self.emulator.set_wrench(force, torque)
+                if not self.product_on_fixture and any(twin.vacuum()):
+                    self.product_on_fixture = True
+                w = twin.sensor_wrench6() if self.product_on_fixture else twin.empty_fixture_wrench()
+                self.emulator.set_wrench(w[:3], w[3:])
                 self._publish_support(twin)
             next_t += self.config.period_s
             delay = next_t - time.monotonic()

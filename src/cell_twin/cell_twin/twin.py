@@ -522,6 +522,28 @@ class CellTwin:
             return s[a:a + 6].copy()
         return np.concatenate(self.sensor_wrench())
 
+    def empty_fixture_wrench(self) -> np.ndarray:
+        """(6,) what :meth:`sensor_wrench6` reads at rest with no product on the hands: the weight
+        of the fixture body and of every pad at its present pose, about the sensor origin, sensor
+        frame. It stands for the empty-fixture baseline the cell takes with the layout applied
+        before the product goes on (the pads' masses, and so the baseline, depend on the layout)."""
+        m, d, ix = self.model, self.data, self.index
+        g = -np.asarray(m.opt.gravity, float)                 # up, world frame, m/s^2
+        site_pos = d.site_xpos[ix.sensor_site]
+        force = np.zeros(3)
+        torque = np.zeros(3)
+        for b in range(m.nbody):
+            a = b
+            while a > 0 and a != ix.fixture_body:              # descendants of the fixture body
+                a = int(m.body_parentid[a])
+            if a != ix.fixture_body:
+                continue
+            f = float(m.body_mass[b]) * g
+            force += f
+            torque += np.cross(d.xipos[b] - site_pos, f)
+        R = d.site_xmat[ix.sensor_site].reshape(3, 3)           # sensor -> world
+        return np.concatenate([R.T @ force, R.T @ torque])
+
     def hand_heights(self) -> np.ndarray:
         """(n,) world z of each pad top, m."""
         return np.array([self.data.xpos[h.pad_body][2] for h in self.index.hands])

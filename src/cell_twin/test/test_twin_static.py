@@ -175,3 +175,17 @@ def test_snap_to_surface_puts_pads_on_the_underside():
     np.testing.assert_allclose(out[0].position_obj, [0.01, 0.02, BOTTOM])
     np.testing.assert_allclose(out[1].position_obj, [0.5, 0.0, 0.3])     # nothing above: unchanged
     assert out[0].f_suc_n == 23.0 and hands[0].position_obj[2] == 0.0
+
+
+def test_empty_fixture_wrench_is_the_reading_less_the_product(make_twin):
+    """The empty fixture's wrench (the identification's baseline) plus the product's own weight
+    at its CoG, worked out by hand, is what the sensor reads with the product on."""
+    twin = make_twin("SGB30", mass=1.2)
+    empty = twin.empty_fixture_wrench()
+    r = twin.object_cog_world() - np.asarray(twin.geometry.sensor_pos_world)
+    weight = 1.2 * G
+    product = np.array([0.0, 0.0, weight, weight * r[1], -weight * r[0], 0.0])
+    np.testing.assert_allclose(twin.sensor_wrench6() - empty, product, atol=2e-3)
+    # and the empty fixture alone weighs the fixture and the pads
+    pads = sum(h.pad_mass_kg for h in twin.hands)
+    assert empty[2] == pytest.approx(G * (twin.geometry.fixture_mass_kg + pads), rel=1e-9)
