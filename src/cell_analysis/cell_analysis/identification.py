@@ -145,7 +145,7 @@ class PayloadEstimate:
         text = f"stage {self.stage}: mass {self.mass_kg:.3g} kg"
         if math.isfinite(self.file_mass_kg) and self.file_mass_kg > 0:
             pct = 100.0 * (self.mass_kg - self.file_mass_kg) / self.file_mass_kg
-            text += f" (file {self.file_mass_kg:.3g} kg, {pct:+.0f} %)"
+            text += f" (file {self.file_mass_kg:.3g} kg, {round(pct):+d} %)"     # never "-0 %"
         x, y = (1000.0 * v for v in self.cog_m[:2])
         text += f", CoG ({x:.0f}, {y:.0f}) mm"
         fx, fy = (1000.0 * v for v in self.file_cog_m[:2])

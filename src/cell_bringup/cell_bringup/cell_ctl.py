@@ -2,7 +2,8 @@
 
     cell-ctl stage N [--object NAME] [--wait-s 10]   request a stage; wait for the sequencer's answer
                                                    (no --object: whatever product the cell runs)
-    cell-ctl fixture-setup [--wait-s 60]           arm the fixture, apply the latched layout, grip
+    cell-ctl fixture-setup [--wait-s 60]           arm the fixture, apply the latched layout, take the
+                                                   empty-fixture baseline, grip
 
 It publishes what `ros2 topic pub --once /cell/stage fixture_msgs/msg/StageRequest
 "{object: screwdriver, stage: N}"` would on a real Jazzy install, stamped, and waits for the
@@ -10,7 +11,9 @@ sequencer's answer on /cell/stage_status (accepted or rejected, carrying that st
 the request again every second until the answer comes. Exit 0: accepted; 1: rejected (the reason
 is printed) or no answer within --wait-s. `fixture-setup` is the operator's step before the first
 stage (what the demo does): wait for the planner's /fixture/layout and a fault-free fixture, call
-fixture/arm, apply the layout (fixture/apply_layout), grip (fixture/grip); exit 1 naming the step
+fixture/arm, apply the layout (fixture/apply_layout), take the empty-fixture baseline the
+sequencer weighs each stage against (cell/record_baseline: the product is not on yet; without
+a sequencer a warning, and the stages go unweighed), grip (fixture/grip); exit 1 naming the step
 that failed.
 """
 from __future__ import annotations
@@ -69,6 +72,11 @@ def fixture_setup(wait_s: float) -> int:
         client.fixture_ready(wait_s)
         client.arm_fixture()
         applied = client.apply_layout(timeout_s=wait_s)
+        try:   # no sequencer yet: the fixture is still set up, the stages just go unweighed
+            print(f"cell-ctl: {client.record_baseline(timeout_s=min(wait_s, 10.0))}")
+        except (TimeoutError, RuntimeError) as exc:
+            print(f"cell-ctl: no empty-fixture baseline ({exc}): the stages will not be weighed",
+                  file=sys.stderr)
         gripped = client.grip_all()
         print(f"cell-ctl: fixture armed, modules at {[round(h, 4) for h in applied.heights]} m, "
               f"holding {list(gripped.holding)}")

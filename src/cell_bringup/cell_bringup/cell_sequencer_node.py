@@ -7,6 +7,14 @@ and publishes a TrialMarker (with the stage) on `cell/trial` where the operation
 starts and ends.
 Progress goes to `cell/stage_status` (latched).
 
+At the start of every stage (`identify`) it sets the product up at that stage (`identify_setup`:
+cell/reposition with no placement noise, then a grip), waits `stationary_s`, weighs it from a
+window of `ft_sensor/wrench` against the empty-fixture baseline (cell_bringup.weighing,
+cell_analysis.identification), publishes the estimate on `cell/payload_estimate` (latched, every
+stage kept) and logs it against the file; an implausible mass fails the stage with the fault
+`implausible_mass`. The baseline is taken on `cell/record_baseline` (std_srvs/Trigger: the layout
+applied, the product not yet on) and published latched on `cell/ft_baseline`.
+
 From its start it publishes its name on `iiwa/operation_lease` (std_msgs/String, `lease_rate_hz`):
 the bridge stops an operation whose lease lapses (`client_lost`), so a sequencer that dies
 mid-operation does not leave the arm loading the product on its own.
@@ -19,12 +27,16 @@ from dataclasses import dataclass
 from typing import List
 
 from builtin_interfaces.msg import Time
+from cell_analysis.identification import (IdentificationConfig, IdentificationError, repair_input, sensor_T_object,
+                                          up_in_sensor)
 from cell_common.futures import PROGRESS_S, wait_for_future
 from cell_common.action_client import ActionClient
 from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
 from cell_description import topics
+from cell_description.geometry import load_cell_geometry
 from cell_description.products import load_product
-from cell_description.qos import LATCHED, reliable
+from cell_description.qos import LATCHED, PER_STAGE, reliable
+from geometry_msgs.msg import WrenchStamped
 from cell_description.vocabulary import TRIAL_DIRECTIONAL
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -32,14 +44,28 @@ from std_msgs.msg import Bool, String
 
 from fixture_msgs.action import Grip, RunOperation
 from std_srvs.srv import Trigger
-from fixture_msgs.msg import StageRequest, StageStatus, TrialMarker
+from fixture_msgs.msg import PayloadEstimate, StageRequest, StageStatus, TrialMarker
 from fixture_msgs.srv import Reposition
 
 from .protocol import ProtocolConfig, stage_trials
 from .stage_request import same_stamp
 from .stage_runner import DEFAULT_ACTIVE_PHASES, OperationOutcome, StageRunner, directional_outcome
+from .weighing import Weigher
 
 RELIABLE = reliable(100)
+
+
+@dataclass(frozen=True)
+class _Weighing:
+    """Names the weighing's set-up in the re-grip's messages, as a trial would."""
+
+    stage: int
+
+    @property
+    def name(self) -> str:
+        return f"weighing stage {self.stage}"
+
+    trial = 0
 
 
 _PROTOCOL = ProtocolConfig()
@@ -88,6 +114,16 @@ class SequencerParams:
                               "report the change it would make")
     repair_lift_m: float = param(0.02, "how far the arm lifts the product off the pads during a "
                                  "repair", unit="m", gt=0.0, le=0.05)
+    # identification: weigh the product at the start of every stage (cell_analysis.identification)
+    identify: bool = param(True, "weigh the product with the F/T sensor at the start of every stage")
+    identify_setup: bool = param(True, "before weighing, set the product up at the stage "
+                                 "(cell/reposition, no placement noise) and grip")
+    identify_window_s: float = param(1.0, "length of the wrench window a weighing averages", unit="s",
+                                     gt=0.0, le=30.0)
+    identify_attempts: int = param(3, "windows tried before a weighing is refused", ge=1, le=20)
+    identify_mass_factor: float = param(10.0, "an identified mass <= 0, or more than this factor off "
+                                        "the file's either way, fails the stage (implausible_mass)", gt=1.0)
+    cell_geometry_file: str = param("", "cell geometry YAML; empty: cell_description's config/cell_geometry.yaml")
 
 
 class CellSequencerNode(Node):
@@ -137,6 +173,8 @@ class CellSequencerNode(Node):
         from .repair_step import RepairStep
         self.repair_step = RepairStep(self, self.product, self._run_arm_goal, group, p.auto_repair,
                                       p.repair_lift_m)
+        self._setup_identification(p, group)
+        self._weighed = None                           # (stage, request stamp) last weighed
         self._stage = 0
         self._request: StageRequest | None = None      # the request of the stage last accepted
         self._last_status: StageStatus | None = None
@@ -194,8 +232,12 @@ class CellSequencerNode(Node):
     # --- closed loop: the repair step at the stage's start -------------------------------------
     def measured_for(self, stage: int) -> dict:
         """The repair's measured input for ``stage`` (``{"stages": {...}, "weak_hands": [...]}``),
-        from the identification at this stage's start."""
-        raise RuntimeError("no identification of the stage's mass properties is available")
+        from the identification at this stage's start (weighed here, before the repair check; the
+        stage's runner then does not weigh again). Every accepted estimate so far is in it; a
+        refused one leaves its stage out. Weak hands: none yet (the sequencer does not follow the
+        fixture's vacuum faults; cell-identify finds them in a bag). Raises on ``implausible_mass``."""
+        self._weigh(stage)
+        return repair_input(self.weigher.estimates.values(), ())
 
     def _repair_at_start(self, stage: int, n_trials: int) -> bool:
         """Re-check the layout with what the cell measured; True: the stage goes on (the layout
@@ -228,6 +270,102 @@ class CellSequencerNode(Node):
         if response is None:
             return OperationOutcome(False, lost)
         return OperationOutcome(bool(response.result.success), response.result.failure_reason)
+    # --- identification --------------------------------------------------------------------------
+    def _setup_identification(self, p: SequencerParams, group) -> None:
+        with parameter_errors("cell_geometry_file", p.cell_geometry_file, (Exception,)):
+            geometry = load_cell_geometry(p.cell_geometry_file or None)
+        self.identify_enabled = p.identify
+        self.identify_setup = p.identify_setup
+        self.stationary_s = p.stationary_s
+        self.weigher = Weigher(self.product, sensor_T_object(geometry), up_in_sensor(geometry),
+                               IdentificationConfig(), window_s=p.identify_window_s,
+                               attempts=p.identify_attempts, mass_factor=p.identify_mass_factor)
+        self.estimate_pub = self.create_publisher(PayloadEstimate, topics.CELL_PAYLOAD_ESTIMATE, PER_STAGE)
+        self.baseline_pub = self.create_publisher(WrenchStamped, topics.CELL_FT_BASELINE, LATCHED)
+        self.create_subscription(WrenchStamped, topics.FT_WRENCH, self._on_wrench, reliable(100),
+                                 callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(Trigger, topics.CELL_RECORD_BASELINE, self._on_record_baseline, callback_group=group)
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        f, m = msg.wrench.force, msg.wrench.torque
+        self.weigher.buffer.add(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
+                                (f.x, f.y, f.z, m.x, m.y, m.z))
+
+    def _on_record_baseline(self, _request, response):
+        try:
+            b = self.weigher.record_baseline()
+        except IdentificationError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().error(str(exc))
+            return response
+        msg = WrenchStamped()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = "ft_sensor"
+        w = [float(v) for v in b.wrench]
+        msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = w[:3]
+        msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = w[3:]
+        self.baseline_pub.publish(msg)
+        response.success = True
+        response.message = (f"empty-fixture baseline from {b.sample_count} samples: F = "
+                            f"{[round(v, 3) for v in w[:3]]} N, M = {[round(v, 4) for v in w[3:]]} N*m")
+        self.get_logger().info(response.message)
+        return response
+
+    def identify(self, stage: int) -> None:
+        """StageRunner hook: weigh the stage's product, publish and log it; raise on a fault
+        (once per stage run: the closed loop weighs before its repair check)."""
+        if not self.identify_enabled or self._weighed == (stage, self._request_id()):
+            return
+        self._weigh(stage)
+
+    def _request_id(self):
+        stamp = self._request.header.stamp if self._request is not None else Time()
+        return (stamp.sec, stamp.nanosec)
+
+    def _weigh(self, stage: int) -> None:
+        self._weighed = (stage, self._request_id())
+        est = None
+        if self.identify_setup:
+            try:
+                self._setup_for_weighing(stage)
+            except Exception as exc:  # noqa: BLE001 - no weighing, the stage goes on
+                est = self.weigher.refused(stage, f"setup_failed: {exc}")
+        if est is None:
+            time.sleep(self.stationary_s)
+            est, fault = self.weigher.weigh(stage)
+        else:
+            fault = ""
+        self._publish_estimate(est)
+        (self.get_logger().info if est.accepted else self.get_logger().warning)(est.describe())
+        if fault:
+            raise RuntimeError(fault)
+
+    def _setup_for_weighing(self, stage: int) -> None:
+        if not self.reposition_client.wait_for_service(timeout_sec=self.reposition_timeout_s):
+            raise RuntimeError("no cell/reposition service (twin or operator station) is available")
+        req = Reposition.Request(stage=stage, noise_m=0.0, noise_rad=0.0, seed=0)
+        result = wait_for_future(self.reposition_client.call_async(req), self.reposition_timeout_s,
+                                 f"the cell/reposition answer for weighing stage {stage}", log=self._note)
+        if not result.success:
+            raise RuntimeError(f"setting stage {stage} up for weighing failed: {result.message}")
+        if self.regrip:
+            self._regrip(_Weighing(stage))
+
+    def _publish_estimate(self, est) -> None:
+        msg = PayloadEstimate(object=est.object or self.product.name, stage=int(est.stage),
+                              accepted=bool(est.accepted), reason=est.reason, mass_kg=float(est.mass_kg),
+                              mass_sigma_kg=float(est.mass_sigma_kg), sample_count=int(est.sample_count),
+                              file_mass_kg=float(est.file_mass_kg), removed_mass_kg=float(est.removed_mass_kg),
+                              removed_mass_sigma_kg=float(est.removed_mass_sigma_kg))
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = "object"
+        msg.cog_m.x, msg.cog_m.y, msg.cog_m.z = (float(v) for v in est.cog_m)
+        msg.cog_sigma_m.x, msg.cog_sigma_m.y, msg.cog_sigma_m.z = (float(v) for v in est.cog_sigma_m)
+        msg.file_cog_m.x, msg.file_cog_m.y, msg.file_cog_m.z = (float(v) for v in est.file_cog_m)
+        for field, ns in (("window_start", est.window_start_ns), ("window_end", est.window_end_ns)):
+            stamp = getattr(msg, field)
+            stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
+        self.estimate_pub.publish(msg)
 
     # --- StageHooks ----------------------------------------------------------------------------
     def reposition(self, stage, trial, seed):
@@ -325,8 +463,9 @@ class CellSequencerNode(Node):
                 next_note = now + PROGRESS_S
         return future.result(), ""
 
-    def _on_bridge_status(self, _msg) -> None:
+    def _on_bridge_status(self, msg) -> None:
         self._bridge_heard_s = time.monotonic()
+        self.weigher.arm_status(bool(msg.data))
 
     def _note(self, text: str) -> None:
         self.get_logger().info(f"stage {self._stage}: {text}")

@@ -6,9 +6,11 @@
 1. plans the shared layout with `fixture-planner plan` (DDPM + BO);
 2. brings the cell up, every node its own process (cell_bringup.bringup), the planner node
    publishing that layout on /fixture/layout;
-3. arms the fixture (fixture/arm), applies the layout over CAN (ApplyLayout) and grips (Grip);
+3. arms the fixture (fixture/arm), applies the layout over CAN (ApplyLayout), has the sequencer
+   take the empty-fixture baseline (cell/record_baseline) and grips (Grip);
 4. runs stages 0..S with the paper's protocol, each triggered by a StageRequest on /cell/stage,
-   while the recorder writes everything to an MCAP bag in bags/;
+   each weighed first (cell/payload_estimate), while the recorder writes everything to an MCAP
+   bag in bags/;
 5. runs the margin analysis on the bag and writes OUT/report.md: the layout, per-stage quality,
    the margin table, the twin's directional peaks and margins beside the paper's, and the plots.
 
@@ -81,6 +83,7 @@ class CellClient:
         self.node.create_subscription(FixtureFault, topics.FIXTURE_FAULT, self._on_fault, latched)
         self.reset_faults = self.node.create_client(Trigger, topics.FIXTURE_RESET_FAULTS)
         self.arm_fixture_client = self.node.create_client(SetBool, topics.FIXTURE_ARM)
+        self.baseline_client = self.node.create_client(Trigger, topics.CELL_RECORD_BASELINE)
         self.apply = ActionClient(self.node, ApplyLayout, topics.FIXTURE_APPLY_LAYOUT)
         self.grip = ActionClient(self.node, Grip, topics.FIXTURE_GRIP)
         self.ApplyLayout, self.Grip, self.Trigger = ApplyLayout, Grip, Trigger
@@ -176,6 +179,17 @@ class CellClient:
                                 timeout_s, topics.FIXTURE_ARM)
         if not reply.success:
             raise RuntimeError(f"arming the fixture refused: {reply.message}")
+
+    def record_baseline(self, timeout_s=15.0) -> str:
+        """Have the sequencer take the empty-fixture baseline (the layout applied, the product not
+        yet on): what the product is weighed against at every stage."""
+        if not self.baseline_client.wait_for_service(timeout_sec=timeout_s):
+            raise TimeoutError(f"no {topics.CELL_RECORD_BASELINE} service within {timeout_s:.0f} s")
+        reply = wait_for_future(self.baseline_client.call_async(self.Trigger.Request()), timeout_s,
+                                topics.CELL_RECORD_BASELINE)
+        if not reply.success:
+            raise RuntimeError(f"baseline refused: {reply.message}")
+        return reply.message
 
     def apply_layout(self, timeout_s=60.0):
         result = self._result(self.apply, self.ApplyLayout.Goal(layout=self.layout), timeout_s,
@@ -515,7 +529,12 @@ def _run(argv=None) -> int:
         log("arming the fixture; applying the layout over CAN")
         client.arm_fixture()
         applied = _retry(client.apply_layout, "apply layout", before_retry=client.fixture_ready)
-        log(f"modules at {[round(h, 4) for h in applied.heights]} m; gripping")
+        log(f"modules at {[round(h, 4) for h in applied.heights]} m")
+        try:   # without it every stage's weighing is refused (no_baseline); the demo goes on
+            log(_retry(client.record_baseline, "empty-fixture baseline"))
+        except (RuntimeError, TimeoutError) as exc:
+            log(f"no empty-fixture baseline ({exc}): the stages will not be weighed")
+        log("the product goes on; gripping")
         gripped = _retry(client.grip_all, "grip", before_retry=client.fixture_ready)
         log(f"holding: {list(gripped.holding)}")
         for stage in range(product.n_stages):  # what `cell-ctl stage N` does, N = 0..S

@@ -3,7 +3,9 @@
 The runner is given four callables by the node that owns it, so the sequencing logic is tested
 without ROS: ``reposition(stage, trial, seed)`` sets the object up afresh, ``run(trial, on_phase)``
 executes the operation and calls ``on_phase(name)`` whenever the arm reports a phase,
-``mark(trial, active, stamp_s)`` publishes a TrialMarker, ``status(...)`` reports progress.
+``mark(trial, active, stamp_s)`` publishes a TrialMarker, ``status(...)`` reports progress, and the
+optional ``identify(stage)`` weighs the product before the stage's first trial (raising fails the
+stage: an implausible weight is a named fault).
 
 Why markers follow the arm's phases and not the action call: the samples just before a trial's
 active interval are its stationary signal (cell-margins subtracts their median), so the interval
@@ -44,6 +46,7 @@ class StageHooks(Protocol):
     def run(self, trial: Trial, on_phase: Callable[[str], None]) -> OperationOutcome: ...
     def mark(self, trial: Trial, active: bool) -> None: ...
     def status(self, state: str, done: int, total: int, failed: int, message: str) -> None: ...
+    # optional: ``identify(stage)`` weighs the product at the start of the stage; raising fails it
 
 
 class StageCancelled(Exception):
@@ -77,6 +80,13 @@ class StageRunner:
         error = None
         try:
             self.hooks.status("running", 0, len(trials), 0, f"stage {stage}: {len(trials)} trials")
+            # weigh the product before the first trial (product held, tool away); an implausible
+            # weight raises and fails the stage with its named fault
+            identify = getattr(self.hooks, "identify", None)
+            if identify is not None:
+                identify(stage)
+            if self._cancel.is_set():
+                raise StageCancelled
             for i, trial in enumerate(trials):
                 if self._cancel.is_set():
                     raise StageCancelled

@@ -107,4 +107,5 @@ def test_cell_ctl_fixture_setup_arms_applies_and_grips(procs):
     ctl = procs.python("-m", "cell_bringup.cell_ctl", "fixture-setup", "--wait-s", "30", name="cell-ctl")
     assert ctl.popen.wait(90) == 0, ctl.output
     assert "holding [True, True, True]" in ctl.output
+    assert "no empty-fixture baseline" in ctl.output        # no sequencer: said, not fatal
     assert "fixture/arm" in fixture.output

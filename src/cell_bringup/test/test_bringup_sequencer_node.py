@@ -86,7 +86,7 @@ def test_the_next_stage_requested_on_the_final_status_is_accepted(procs, ros_pro
     """A client that answers `done` with the next request at once must find the sequencer free
     (the demo crashed on "stage 0 is still running" in that moment)."""
     seq = procs.python("-m", "cell_bringup.cell_sequencer_node", "--ros-args", "-p", "quick:=true",
-                       name="sequencer")
+                       "-p", "identify:=false", name="sequencer")     # no cell to weigh in
     seq.wait_for_line(r"waiting for StageRequest", timeout_s=60)
     pub = ros_probe.node.create_publisher(StageRequest, "cell/stage", RELIABLE)
     answers = []

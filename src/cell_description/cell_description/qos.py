@@ -3,6 +3,7 @@
 - :data:`LATCHED`: reliable + transient-local, depth 1: latched state that a node started later
   must still get (the layout, faults, stage status, the twin's support state).
 - :func:`latched`: the same with a deeper history (a subscriber that must not miss a status).
+- :data:`PER_STAGE`: latched with a history that keeps one message per stage (64 stages).
 - :func:`reliable`: reliable, volatile, keep-last ``depth``: commands, states and streams that are
   recorded (no sample may be lost while the subscriber keeps up).
 - :func:`best_effort`: best-effort, volatile: a stream where only the newest sample matters.
@@ -35,3 +36,6 @@ def best_effort(depth: int = 10) -> QoSProfile:
 
 #: Latched state, depth 1.
 LATCHED = latched(1)
+#: Latched per-stage results (the payload estimates): deep enough to keep every stage of a
+#: product, so a node started later gets them all.
+PER_STAGE = latched(64)

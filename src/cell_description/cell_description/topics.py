@@ -70,6 +70,14 @@ CELL_REPOSITION = "cell/reposition"
 #: std_msgs/msg/String (JSON): what the twin's physics shows
 TWIN_SUPPORT = "cell_twin/support"
 
+# ---------------------------------------------------------------- identification (the sequencer)
+#: fixture_msgs/msg/PayloadEstimate, latched, every stage kept: the product weighed per stage
+CELL_PAYLOAD_ESTIMATE = "cell/payload_estimate"
+#: geometry_msgs/msg/WrenchStamped, latched: the empty fixture's wrench the product is weighed against
+CELL_FT_BASELINE = "cell/ft_baseline"
+#: std_srvs/srv/Trigger: take the empty-fixture baseline now (layout applied, product not yet on)
+CELL_RECORD_BASELINE = "cell/record_baseline"
+
 # ---------------------------------------------------------------- ROS-wide
 #: diagnostic_msgs/msg/DiagnosticArray (absolute: one aggregator for the whole graph)
 DIAGNOSTICS = "/diagnostics"

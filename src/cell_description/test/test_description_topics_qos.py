@@ -2,7 +2,7 @@
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
 from cell_description import topics
-from cell_description.qos import LATCHED, best_effort, latched, reliable
+from cell_description.qos import LATCHED, PER_STAGE, best_effort, latched, reliable
 
 
 def test_names_are_relative_except_diagnostics_and_unique():
@@ -24,3 +24,5 @@ def test_profiles():
     assert (reliable(100).depth, reliable().reliability, reliable().durability) == \
         (100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)
     assert best_effort().reliability == ReliabilityPolicy.BEST_EFFORT
+    # every stage's payload estimate stays for a late subscriber
+    assert (PER_STAGE.depth, PER_STAGE.durability) == (64, DurabilityPolicy.TRANSIENT_LOCAL)

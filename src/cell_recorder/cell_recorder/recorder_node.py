@@ -43,7 +43,7 @@ from cell_recorder.ros_types import message_class, qos_spec, subscription_qos
 
 DEFAULT_TOPICS = [topics.FT_WRENCH, topics.CELL_TRIAL, topics.CELL_STAGE, topics.CELL_STAGE_STATUS,
                   topics.FIXTURE_LAYOUT, topics.FIXTURE_STATE, topics.FIXTURE_FAULT, topics.JOINT_STATES,
-                  topics.DIAGNOSTICS]
+                  topics.DIAGNOSTICS, topics.CELL_PAYLOAD_ESTIMATE, topics.CELL_FT_BASELINE]
 
 
 def _plain_name(name: str) -> Optional[str]:

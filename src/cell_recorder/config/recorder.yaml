@@ -11,6 +11,8 @@ recorder:
       - fixture/fault
       - joint_states
       - /diagnostics
+      - cell/payload_estimate     # the sequencer's weighing of each stage (latched)
+      - cell/ft_baseline         # the empty fixture's wrench it weighs against (latched)
     output_dir: bags             # relative to the working directory (the repo root: bags/)
     bag_name: ""                 # empty: cell_<YYYYmmdd_HHMMSS>
     flush_period_s: 0.5          # a kill -9 loses at most this much (must be <= 1 s)
