@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "cell-margins = cell_analysis.cli:main",
+            "cell-identify = cell_analysis.identify_cli:main",
         ],
     },
 )
