@@ -32,6 +32,7 @@ Example:
 """
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,6 +60,10 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
 
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
 def _check_offsets(v):
     vecs = v if v and isinstance(v[0], list) else [v]
     for d in vecs:
@@ -73,6 +78,25 @@ class ScenarioSpec(_Strict):
     cog_offset_m: Union[Vec3, Annotated[List[Vec3], Field(min_length=1)]] = [0.0, 0.0, 0.0]
 
     _offsets = field_validator("cog_offset_m")(_check_offsets)
+
+    # one plain message for "a value or a list" instead of pydantic's one line per union member
+    @field_validator("mass_scale", mode="before")
+    @classmethod
+    def _scale_shape(cls, v):
+        vals = v if isinstance(v, list) else [v]
+        if not vals or not all(_number(x) and x > 0 for x in vals):
+            raise ValueError("give a factor > 0 for every stage, or a list of them, one per stage")
+        return v
+
+    @field_validator("cog_offset_m", mode="before")
+    @classmethod
+    def _offset_shape(cls, v):
+        def vec(d):
+            return isinstance(d, list) and len(d) == 3 and all(_number(x) for x in d)
+
+        if not (vec(v) or (isinstance(v, list) and v and all(vec(d) for d in v))):
+            raise ValueError("give one [x, y, z] in metres for every stage, or a list of them, one per stage")
+        return v
 
 
 class SweepSpec(_Strict):
