@@ -72,7 +72,8 @@ objective:                      # multi-stage objective (Eqs. stage_feasibility_
     J9: [0.60, 0.70, 0.70]
     J10: [0.60, 0.70, 0.80]
 
-search:                         # the search (DDPM initialisation + mixed-kernel BO), fixture_planner_node.search
+search:                         # the search, fixture_planner_node.search
+  method: paper                 # paper = DDPM initialisation + mixed-kernel BO (the paper's planner); evolve = batched CMA-ES over model combinations + grid polish (search.evolve)
   seeds: 500                    # |B_500|: unique best records handed to BO as its initial data (paper: 500)
   iterations: 1000              # BO iterations after the seeds, one all-stage evaluation each (paper: 1000)
   init: ddpm                    # default initialisation: ddpm, or random (structured-random, the paper's baseline)
@@ -131,6 +132,19 @@ search:                         # the search (DDPM initialisation + mixed-kernel
     jitter: 1.0e-8              # added to the diagonal for numerical stability
     prior_mean: random_records  # constant GP prior mean: random_records = mean target of the structured-random records (DDPM R0 data, or the random seeds), fixed for the run; training_mean = mean of the GP's data at each refit (elite DDPM seeds then make every unexplored candidate look good)
     context_records: 300        # with DDPM init, this many other evaluated DDPM-phase records (random sample) join the GP data as context (not seeds, not in the statistics): the prior then reflects ordinary layouts, not only the elite seeds
+
+  evolve:                       # method evolve: screening, parallel CMA-ES (cma) over hand-model combinations, grid polish; every phase evaluates in batches
+    evaluations: 300000         # physics evaluations of a plan without a time budget (the same seed and number give the same layout)
+    screen_fraction: 0.08       # share of the budget for structured-random screening (ranks the model combinations, starts the CMA-ES runs)
+    polish_fraction: 0.25       # share kept for the final grid polish around the best layouts (the alternatives)
+    batch: 4096                 # layouts per evaluation batch in screening
+    instances: 16               # CMA-ES runs advanced together (one model combination each), one batch per generation
+    popsize: 24                 # CMA-ES population per run
+    sigma0: 0.15                # initial CMA-ES step, in G_0-bounding-box units (x and y each scaled to [0, 1])
+    stall_generations: 30       # a run without a better layout for this many generations restarts on the next combination
+    polish_parents: 8           # grid polish climbs from this many best distinct all-stage-feasible layouts
+    polish_radius_m: 0.004      # single-hand moves: every G_0 point within this radius of a hand, plus every model change
+    polish_pair_radius_m: 0.0015    # two-hand moves: every pair of G_0 points within this radius (0 = none)
 
   statistics:                   # Table tab:jk_preset_results statistics (over the BO evaluations, seeds excluded)
     trim_fraction: 0.10         # trimmed means drop this fraction at each end (paper: 10 %)

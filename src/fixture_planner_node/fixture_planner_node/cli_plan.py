@@ -1,7 +1,10 @@
 """``fixture-planner plan`` and the ablation subcommands (``ablate-weights``, ``ablate-init``).
 
-Registered by :func:`add_plan` (discovered by :mod:`.cli`). Progress bars (tqdm, one per phase) go
-to stderr when it is a terminal, unless ``--quiet``. Exit codes: 0 = an all-stage-feasible layout
+Registered by :func:`add_plan` (discovered by :mod:`.cli`). Progress bars (tqdm, one per phase:
+phase, best J, and the time left under ``--time-budget``) go to stderr when it is a terminal,
+unless ``--quiet``. ``--method`` picks the planning method (``default``: the configured
+``search.method``); ``--time-budget S`` makes the plan anytime: it returns the best layout found in
+S seconds. Exit codes: 0 = an all-stage-feasible layout
 was written, 1 = none exists (the report names the blocking stage and check; nothing is written to
 ``--out``), 2 = bad input, 130 = interrupted.
 
@@ -19,14 +22,27 @@ from .errors import FixturePlannerError
 
 
 class PhaseBars:
-    """``progress(phase, i, total, best_J)`` callback showing one tqdm bar per phase on stderr."""
+    """``progress(phase, i, total, best_J)`` callback showing one tqdm bar per phase on stderr, with
+    the best J and, under a time budget, the seconds left."""
 
-    NAMES = {"ddpm": "DDPM rounds", "init": "initial seeds", "bo": "BO iterations", "verify": "verification"}
+    NAMES = {"ddpm": "DDPM rounds", "init": "initial seeds", "bo": "BO iterations", "verify": "verification",
+             "screen": "screening", "cma": "CMA-ES", "polish": "grid polish"}
 
-    def __init__(self, enabled: bool):
+    def __init__(self, enabled: bool, time_budget_s: float = 0.0):
+        import time
+
         self.enabled = enabled
         self.phase = None
         self.bar = None
+        self._clock = time.monotonic
+        self.deadline = self._clock() + time_budget_s if time_budget_s else None
+
+    def postfix(self, best: float) -> str:
+        """``best J 0.9926, 12 s left`` (the parts that are known)."""
+        parts = [] if math.isnan(best) else [f"best J {best:.4f}"]
+        if self.deadline is not None:
+            parts.append(f"{max(self.deadline - self._clock(), 0.0):.0f} s left")
+        return ", ".join(parts)
 
     def __call__(self, phase: str, i: int, total: int, best: float) -> None:
         if not self.enabled:
@@ -39,8 +55,9 @@ class PhaseBars:
             self.bar = tqdm(total=total, desc=self.NAMES.get(phase, phase), file=sys.stderr, leave=True,
                             dynamic_ncols=True)
         self.bar.n = i
-        if not math.isnan(best):
-            self.bar.set_postfix_str(f"best J {best:.4f}", refresh=False)
+        text = self.postfix(best)
+        if text:
+            self.bar.set_postfix_str(text, refresh=False)
         self.bar.refresh()
 
     def close(self) -> None:
@@ -50,7 +67,14 @@ class PhaseBars:
 
 
 def _bars(args) -> PhaseBars:
-    return PhaseBars(enabled=(not args.quiet) and sys.stderr.isatty())
+    return PhaseBars(enabled=(not args.quiet) and sys.stderr.isatty(),
+                     time_budget_s=getattr(args, "time_budget", None) or 0.0)
+
+
+def _method(args):
+    """``--method``: None (the configured default) for ``default``."""
+    m = getattr(args, "method", None)
+    return None if m in (None, "default") else m
 
 
 def _common(p) -> None:
@@ -74,6 +98,12 @@ def _check_budget(args) -> None:
         raise FixturePlannerError(f"--seeds: must be >= 1 (got {args.seeds})")
     if args.iterations is not None and args.iterations < 0:
         raise FixturePlannerError(f"--iterations: must be >= 0 (got {args.iterations})")
+    tb = getattr(args, "time_budget", None)
+    if tb is not None and not (math.isfinite(tb) and tb > 0):
+        raise FixturePlannerError(f"--time-budget: must be a number of seconds > 0 (got {tb})")
+    ne = getattr(args, "evaluations", None)
+    if ne is not None and ne < 1:
+        raise FixturePlannerError(f"--evaluations: must be >= 1 (got {ne})")
 
 
 # ------------------------------------------------------------------------- plan
@@ -87,16 +117,23 @@ def _run_plan(args) -> int:
     ev = _evaluator(args)
     bars = _bars(args)
     try:
-        res = plan(ev, seed=args.seed, init=args.init, seeds=args.seeds, iterations=args.iterations,
+        res = plan(ev, seed=args.seed, method=_method(args), init=args.init, seeds=args.seeds,
+                   iterations=args.iterations, evaluations=args.evaluations, time_budget_s=args.time_budget,
                    weights=args.weights, progress=bars)
     finally:
         bars.close()
     st = res.statistics
     t = res.timings_s
     print(f"{res.evaluator.product.name}: {res.message}", file=sys.stderr if not res.success else sys.stdout)
-    print(f"time {t['total']:.1f} s (init {t['init']:.1f} s, BO {t['bo']:.1f} s); evaluations: "
-          f"init {st['n_evaluations']['init']}, BO {st['n_evaluations']['bo']}, verification {st['n_evaluations']['verify']}")
-    if st["n"]:
+    ne = res.n_evaluations
+    if res.method == "evolve":
+        print(f"method evolve: time {t['total']:.1f} s (search {t['search']:.1f} s, verification {t['verify']:.2f} s); "
+              f"evaluations: screening {ne['screen']}, CMA-ES {ne['cma']}, polish {ne['polish']}, verification "
+              f"{ne['verify']}; {st['unique_all_feasible_archive']} distinct all-stage-feasible layouts")
+    else:
+        print(f"method paper: time {t['total']:.1f} s (init {t['init']:.1f} s, BO {t['bo']:.1f} s); evaluations: "
+              f"init {ne['init']}, BO {ne['bo']}, verification {ne['verify']}")
+    if st["n"] and res.method == "paper":
         q = ", ".join(f"{x:.3f}" for x in st["Q_trimmed"])
         print(f"BO statistics (seeds excluded): Q trimmed [{q}], r4/4 {st['r44_percent']:.1f} %, r_feas "
               f"{st['r_feas_trimmed']:.3f}, v {st['v_trimmed']:.3f}, J trimmed {st['J_trimmed']:.3f}, J top-"
@@ -168,9 +205,18 @@ def _run_ablate_init(args) -> int:
 
 def add_plan(sub) -> None:
     """Register ``plan``, ``ablate-weights`` and ``ablate-init``."""
-    p = sub.add_parser("plan", help="plan one shared layout over all stages (DDPM + BO)")
+    p = sub.add_parser("plan", help="plan one shared layout over all stages")
     _common(p)
     p.add_argument("--out", required=True, help="layout JSON to write")
+    p.add_argument("--method", choices=("default", "evolve", "paper"), default="default",
+                   help="planning method: evolve (batched CMA-ES over model combinations + grid polish), paper "
+                        "(DDPM + BO, the paper's planner), default (search.method)")
+    p.add_argument("--time-budget", type=float, default=None, metavar="S",
+                   help="anytime planning: return the best layout found in S seconds (the result then depends "
+                        "on the machine's speed)")
+    p.add_argument("--evaluations", type=int, default=None,
+                   help="method evolve: physics evaluations (default search.evolve.evaluations; with --time-budget "
+                        "and no --evaluations the time alone bounds it)")
     p.add_argument("--init", choices=("ddpm", "random"), default=None, help="initialisation (default search.init: ddpm)")
     p.add_argument("--weights", default=None, help="objective weight preset J1..J10 (default J4)")
     p.add_argument("--plots", default=None, metavar="DIR", help="write ddpm_rounds.png and bo_result.png into DIR")

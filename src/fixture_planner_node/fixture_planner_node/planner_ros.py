@@ -5,9 +5,10 @@ This module imports rclpy and the messages at module level, so the console scrip
 place (see :mod:`cell_common.node_main`). Wiring only (the planning is :func:`fixture_planner_node.search.plan`):
 
 * action ``planner/plan`` (fixture_msgs/action/PlanLayout): goal product / seed / seeds /
-  iterations / init / weights (0 or empty = the node's parameter); feedback phase ("ddpm", "init",
-  "bo", "verify"), iteration, total, best all-stage-feasible J so far (0 when none); result success,
-  layout, message. One goal at a time (others are rejected while one runs); cancelling returns the
+  iterations / init / weights / time_budget_s / method (0 or empty = the node's parameter); feedback
+  phase (method paper: "ddpm", "init", "bo"; method evolve: "screen", "cma", "polish"; then
+  "verify"), iteration, total, best all-stage-feasible J so far (0 when none); result success,
+  layout, message. With a time budget the result is the best layout found within it (anytime). One goal at a time (others are rejected while one runs); cancelling returns the
   best layout so far (success = it is all-stage feasible). The plan runs in the execute callback of
   a reentrant callback group on a multi-threaded executor, so services stay responsive.
 * topic ``fixture/layout`` (FixtureLayout, reliable + transient-local, depth 1): published after each
@@ -17,7 +18,8 @@ place (see :mod:`cell_common.node_main`). Wiring only (the planning is :func:`fi
 * the layout JSON is written to ``<output_dir>/<product>_layout.json``.
 
 Parameters: ``product`` (screwdriver), ``seed`` (0), ``seeds`` (500), ``iterations`` (1000),
-``init`` (ddpm), ``weights`` (J4), ``output_dir`` (out), ``plan_on_start`` (false),
+``init`` (ddpm), ``weights`` (J4), ``method`` (default: the configuration's search.method),
+``time_budget_s`` (0 = none), ``output_dir`` (out), ``plan_on_start`` (false),
 ``layout_file`` ("" = none), ``config_file`` ("" = packaged config/planner.yaml), ``frame_id``
 (object), ``feedback_period_s`` (0.1).
 
@@ -54,8 +56,8 @@ from fixture_msgs.srv import GetLayout
 
 from .conversions import layout_to_msg
 from .errors import ConfigError, FixturePlannerError
-from .validation import (INITS, MAX_ITERATIONS, MAX_SEED, MAX_SEEDS, MAX_TEXT, GoalError, check_layout_fits,
-                         check_parameters, validate_get_layout, validate_plan_goal)
+from .validation import (INITS, MAX_ITERATIONS, MAX_SEED, MAX_SEEDS, MAX_TEXT, MAX_TIME_BUDGET_S, METHODS, GoalError,
+                         check_layout_fits, check_parameters, validate_get_layout, validate_plan_goal)
 
 
 def _name_or_path(value: str):
@@ -74,7 +76,11 @@ class PlannerParams:
     seed: int = param(0, "random seed of a plan", ge=0, le=MAX_SEED, read_only=False)
     seeds: int = param(500, "BO seeds", ge=1, le=MAX_SEEDS, read_only=False)
     iterations: int = param(1000, "BO iterations", ge=0, le=MAX_ITERATIONS, read_only=False)
-    init: str = param("ddpm", "initial candidates", choices=INITS, read_only=False)
+    init: str = param("ddpm", "initial candidates of method paper", choices=INITS, read_only=False)
+    method: str = param("default", "planning method (default: the configuration's search.method)", choices=METHODS,
+                        read_only=False)
+    time_budget_s: float = param(0.0, "wall-clock budget of a plan (anytime: the best layout so far at the budget); "
+                                      "0: none", unit="s", ge=0.0, le=MAX_TIME_BUDGET_S, read_only=False)
     weights: str = param("J4", "objective preset of the configuration (J1..J10)", read_only=False)
     output_dir: str = param("out", "where <product>_layout.json is written", check=_name_or_path,
                             read_only=False)
@@ -113,7 +119,7 @@ class PlannerNode(Node):
 
         self.repair = RepairActionServer(self, self._evaluators, self._param, self._stopping, group)
         p = {n: self.get_parameter(n).value for n in ("product", "seed", "seeds", "iterations", "init", "weights",
-                                                        "output_dir", "plan_on_start", "layout_file", "config_file")}
+                                                        "method", "time_budget_s", "output_dir", "plan_on_start", "layout_file", "config_file")}
         self.get_logger().info("planner parameters: " + ", ".join(f"{k}={v!r}" for k, v in p.items()))
         if p["layout_file"]:
             self._publish_file(p["layout_file"])
@@ -193,17 +199,19 @@ class PlannerNode(Node):
         return self._stop.is_set() or stop_requested()
 
     def _run_plan(self, product: str, seed: int, seeds: int, iterations: int, init: str, weights: str,
-                  feedback=None, should_stop=None):
+                  method: str = "default", time_budget_s: float = 0.0, feedback=None, should_stop=None):
         from .search import plan
 
         def stop() -> bool:
             return self._stopping() or (should_stop is not None and should_stop())
 
-        return plan(self._evaluators.get(product), seed=seed, init=init, seeds=seeds, iterations=iterations,
+        return plan(self._evaluators.get(product), seed=seed, method=None if method == "default" else method,
+                    init=init, seeds=seeds, iterations=iterations, time_budget_s=time_budget_s or None,
                     weights=weights, progress=feedback, should_stop=stop)
 
     def _goal_defaults(self) -> Dict[str, Any]:
-        return {n: self._param(n) for n in ("product", "seeds", "iterations", "init", "weights")}
+        return {n: self._param(n) for n in ("product", "seeds", "iterations", "init", "weights", "method",
+                                            "time_budget_s")}
 
     def _check_product(self, product: str) -> None:
         self._evaluators.get(product)
@@ -222,7 +230,8 @@ class PlannerNode(Node):
                 return
             self._busy = True
         try:
-            p = {n: self._param(n) for n in ("product", "seed", "seeds", "iterations", "init", "weights")}
+            p = {n: self._param(n) for n in ("product", "seed", "seeds", "iterations", "init", "weights", "method",
+                                             "time_budget_s")}
             self.get_logger().info(f"planning on start: {p}")
             res = self._run_plan(**p)
             if self._stopping():
@@ -254,7 +263,8 @@ class PlannerNode(Node):
             try:
                 args = validate_plan_goal(
                     dict(product=g.product, seed=g.seed, seeds=g.seeds, iterations=g.iterations, init=g.init,
-                         weights=g.weights), self._goal_defaults(), self._presets, self._check_product)
+                         weights=g.weights, time_budget_s=g.time_budget_s, method=g.method), self._goal_defaults(),
+                    self._presets, self._check_product)
             except GoalError as exc:
                 result.success, result.message = False, str(exc)
                 self.get_logger().warn(f"planner/plan: {exc}; nothing planned")
@@ -280,6 +290,8 @@ class PlannerNode(Node):
             result.message = res.message
             if res.layout is not None:
                 result.layout = layout_to_msg(res.layout, self._param("frame_id"), self.get_clock().now().to_msg())
+            if res.budget_spent:
+                self.get_logger().info(f"planner/plan: time budget {args['time_budget_s']:g} s spent")
             if res.cancelled and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
             else:

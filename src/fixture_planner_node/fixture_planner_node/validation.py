@@ -31,11 +31,15 @@ from typing import Any, Dict, Optional, Sequence
 
 from .errors import ConfigError, FixturePlannerError, LayoutError
 
-__all__ = ["GoalError", "RequestError", "INITS", "MAX_SEEDS", "MAX_ITERATIONS", "MAX_SEED", "MAX_TEXT",
+__all__ = ["GoalError", "RequestError", "INITS", "METHODS", "MAX_TIME_BUDGET_S", "MAX_SEEDS", "MAX_ITERATIONS", "MAX_SEED", "MAX_TEXT",
            "check_text", "check_plan_budget", "validate_plan_goal", "validate_get_layout",
            "check_parameters", "check_layout_fits"]
 
 INITS = ("ddpm", "random")
+#: planning methods a goal or parameter may name ("default": the configuration's search.method)
+METHODS = ("default", "evolve", "paper")
+#: a goal's time budget [s]: an hour at most, so a goal stays finite
+MAX_TIME_BUDGET_S = 3600.0
 #: BO seeds (paper: 500); more than this only fills memory (the GP grows with the seeds)
 MAX_SEEDS = 100_000
 #: BO iterations (paper: 1000); one exact GP append per iteration, so a bound keeps a goal finite
@@ -106,7 +110,8 @@ def validate_plan_goal(goal: Dict[str, Any], defaults: Dict[str, Any], presets: 
     """The effective plan arguments of a PlanLayout goal, or :class:`GoalError` for the first bad field.
 
     Args:
-        goal: the goal's fields (``product``, ``seed``, ``seeds``, ``iterations``, ``init``, ``weights``).
+        goal: the goal's fields (``product``, ``seed``, ``seeds``, ``iterations``, ``init``, ``weights``,
+            ``time_budget_s``, ``method``).
         defaults: the node's parameters of the same names (used for 0 / "").
         presets: the configuration's objective preset names.
         load_product: ``load_product(name_or_path)`` loading (and caching) the product; any
@@ -127,12 +132,20 @@ def validate_plan_goal(goal: Dict[str, Any], defaults: Dict[str, Any], presets: 
         raise GoalError("init", init, f"must be one of {', '.join(INITS)} (or empty: the node's init)")
     weights = check_text("weights", goal.get("weights", "")) or defaults["weights"]
     weights = _check_weights("weights", weights, presets)
+    budget = goal.get("time_budget_s", 0.0) or defaults.get("time_budget_s", 0.0)
+    if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not math.isfinite(budget) \
+            or not 0.0 <= budget <= MAX_TIME_BUDGET_S:
+        raise GoalError("time_budget_s", budget, f"must be a number of seconds in [0, {MAX_TIME_BUDGET_S:g}] (0: none)")
+    method = check_text("method", goal.get("method", "")) or defaults.get("method", "default")
+    if method not in METHODS:
+        raise GoalError("method", method, f"must be one of {', '.join(METHODS)} (or empty: the node's method)")
     if load_product is not None:
         try:
             load_product(product)
         except FixturePlannerError as exc:
             raise GoalError("product", product, " ".join(str(exc).split())) from None
-    return dict(product=product, seed=seed, seeds=seeds, iterations=iterations, init=init, weights=weights)
+    return dict(product=product, seed=seed, seeds=seeds, iterations=iterations, init=init, weights=weights,
+                time_budget_s=float(budget), method=method)
 
 
 def validate_get_layout(product: Any) -> str:

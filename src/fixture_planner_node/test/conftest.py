@@ -85,8 +85,12 @@ def shapes():
 
 
 # ---------------------------------------------------------------------- search (planner search tests)
-#: nested overrides of the ``search:`` section that make a whole plan take about a second
+#: nested overrides of the ``search:`` section that make a whole plan take about a second (method
+#: paper unless a test names another; the evolve section sized for a few-second evolve plan)
 TINY_SEARCH = {
+    "method": "paper",
+    "evolve": {"evaluations": 8000, "batch": 1024, "instances": 4, "popsize": 12, "stall_generations": 15,
+               "polish_parents": 3},
     "ddpm": {"random_samples": 96, "samples_per_round": 48, "rounds": 2, "train_top": 64, "train_steps_first": 40,
              "train_steps_refine": 15, "diffusion_steps": 20, "beta_end": 0.4, "hidden": 32, "layers": 2, "batch_size": 64},
     "bo": {"pool_size": 96, "pool_refill": 24, "pool_refill_every": 5},

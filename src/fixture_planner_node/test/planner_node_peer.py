@@ -6,7 +6,8 @@
   ``REPORT <json>`` with feedback, status, result.
 * ``goals JSON``: sends each goal of the JSON list (dicts of PlanLayout goal fields) one after
   the other and waits for its result; prints ``REPORT <json>`` with, per goal, whether it was
-  accepted, its status, success, message and how many feedback messages it produced; then
+  accepted, its status, success, message, how many feedback messages it produced and the seconds
+  from sending the goal to its result (``elapsed_s``); then
   calls planner/get_layout with each product of ``requests`` (a second JSON list, optional).
 * ``listen TIMEOUT_S``: subscribes to fixture/layout (latched QoS) as a late joiner and calls
   planner/get_layout; prints ``REPORT <json>``.
@@ -89,6 +90,7 @@ def run_goals(argv):
         return rep
     for fields in goals:
         feedback = []
+        t0 = time.monotonic()
         fut = client.send_goal_async(PlanLayout.Goal(**fields), feedback_callback=lambda fb: feedback.append(1))
         out = {"goal": fields, "accepted": None, "status": None, "success": None, "message": None}
         rep["goals"].append(out)
@@ -104,6 +106,8 @@ def run_goals(argv):
             out["status"] = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted",
                              GoalStatus.STATUS_CANCELED: "canceled"}.get(r.status, str(r.status))
             out["success"], out["message"] = r.result.success, r.result.message
+            out["elapsed_s"] = time.monotonic() - t0
+            out["hands"] = len(r.result.layout.hands)
         out["feedback"] = len(feedback)
     cli = node.create_client(GetLayout, "planner/get_layout")
     if requests and cli.wait_for_service(timeout_sec=10):

@@ -65,3 +65,36 @@ def test_ablation_tables(tmp_path, tiny_config, capsys):
     assert out.count("Trimmed mean") == 2 and out.count("Best new") == 2
     rows = json.loads((tmp_path / "w.json").read_text())
     assert [r["preset"] for r in rows] == ["J1", "J10"] and all(r["statistics"]["n"] == 8 for r in rows)
+
+
+def test_plan_method_and_time_budget(tmp_path, tiny_config, capsys):
+    out = tmp_path / "e.json"
+    base = ["plan", "--product", "shaver", "--config", str(tiny_config), "-q"]
+    assert main(base + ["--method", "evolve", "--evaluations", "8000", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    d = json.loads(out.read_text())
+    assert d["method"] == "evolve" and d["evaluations"] == 8000 and "method evolve" in text
+    # default: the configured search.method (paper in the tiny configuration)
+    assert main(base + ["--seed", "4", "--seeds", "20", "--iterations", "12", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["method"] == "paper"
+    capsys.readouterr()
+    assert main(base + ["--method", "evolve", "--time-budget", "1.5", "--out", str(out)]) == 0
+    assert "time budget of 1.5 s spent" in capsys.readouterr().out
+    assert json.loads(out.read_text())["time_budget_s"] == 1.5
+
+
+@pytest.mark.parametrize("extra,needle", [(["--time-budget", "0"], "--time-budget: must be a number of seconds > 0"),
+                                           (["--time-budget", "nan"], "--time-budget: must be a number of seconds > 0"),
+                                           (["--evaluations", "0"], "--evaluations: must be >= 1 (got 0)")])
+def test_plan_bad_budget_exits_2(tmp_path, tiny_config, capsys, extra, needle):
+    rc = main(["plan", "--product", "shaver", "--config", str(tiny_config), "--out", str(tmp_path / "o.json"), "-q"] + extra)
+    assert rc == 2 and needle in capsys.readouterr().err
+
+
+def test_phase_bars_show_best_j_and_time_left():
+    from fixture_planner_node.cli_plan import PhaseBars
+
+    bars = PhaseBars(enabled=False, time_budget_s=30.0)
+    text = bars.postfix(0.98765)
+    assert text.startswith("best J 0.9877, ") and text.endswith(" s left") and 28 <= float(text.split(", ")[1].split()[0]) <= 30
+    assert PhaseBars(enabled=False).postfix(float("nan")) == ""

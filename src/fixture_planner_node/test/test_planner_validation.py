@@ -24,11 +24,15 @@ def _goal(**fields):
 
 def test_an_empty_goal_takes_the_node_parameters():
     args = validate_plan_goal(_goal(), DEFAULTS, PRESETS)
-    assert args == {"product": "shaver", "seed": 0, "seeds": 500, "iterations": 1000, "init": "ddpm", "weights": "J4"}
+    assert args == {"product": "shaver", "seed": 0, "seeds": 500, "iterations": 1000, "init": "ddpm", "weights": "J4",
+                    "time_budget_s": 0.0, "method": "default"}
     args = validate_plan_goal(_goal(product="screwdriver", seed=7, seeds=20, iterations=5, init="random",
-                                    weights="j9"), DEFAULTS, PRESETS)
+                                    weights="j9", time_budget_s=2.5, method="paper"), DEFAULTS, PRESETS)
     assert args == {"product": "screwdriver", "seed": 7, "seeds": 20, "iterations": 5, "init": "random",
-                    "weights": "J9"}
+                    "weights": "J9", "time_budget_s": 2.5, "method": "paper"}
+    # 0 / empty: the node's parameters
+    args = validate_plan_goal(_goal(), dict(DEFAULTS, time_budget_s=9.0, method="evolve"), PRESETS)
+    assert args["time_budget_s"] == 9.0 and args["method"] == "evolve"
 
 
 @pytest.mark.parametrize("fields, message", [
@@ -38,6 +42,10 @@ def test_an_empty_goal_takes_the_node_parameters():
     ({"iterations": MAX_ITERATIONS + 1}, f"invalid goal: iterations = {MAX_ITERATIONS + 1}: must be a number of BO"),
     ({"iterations": math.nan}, "invalid goal: iterations = nan: must be a finite integer"),
     ({"seeds": math.inf}, "invalid goal: seeds = inf: must be a finite integer"),
+    ({"time_budget_s": -1.0}, "invalid goal: time_budget_s = -1.0: must be a number of seconds in [0, 3600]"),
+    ({"time_budget_s": math.nan}, "invalid goal: time_budget_s = nan: must be a number of seconds"),
+    ({"time_budget_s": 1e9}, "invalid goal: time_budget_s = 1000000000.0: must be a number of seconds"),
+    ({"method": "bogus"}, "invalid goal: method = 'bogus': must be one of default, evolve, paper"),
     ({"init": "bogus"}, "invalid goal: init = 'bogus': must be one of ddpm, random"),
     ({"weights": "J11"}, "invalid goal: weights = 'J11': must be one of the objective presets J1, J2"),
     ({"product": "a\x00b"}, "invalid goal: product = 'a\\x00b': must not contain control characters"),

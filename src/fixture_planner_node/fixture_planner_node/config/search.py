@@ -106,7 +106,31 @@ class DiagnosisConfig(_Section):
     top_reports: int = Field(ge=1)
 
 
+class EvolveConfig(_Section):
+    """The ``evolve`` method (:mod:`fixture_planner_node.search.loop.evolve`)."""
+
+    evaluations: int = Field(ge=100)
+    screen_fraction: float = Field(gt=0, lt=1)
+    polish_fraction: float = Field(ge=0, lt=1)
+    batch: int = Field(ge=16)
+    instances: int = Field(ge=1, le=256)
+    popsize: int = Field(ge=4, le=512)
+    sigma0: float = Field(gt=0, le=1)
+    stall_generations: int = Field(ge=1)
+    polish_parents: int = Field(ge=1)
+    polish_radius_m: float = Field(gt=0)
+    polish_pair_radius_m: float = Field(ge=0)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.screen_fraction + self.polish_fraction >= 1:
+            raise ValueError(f"screen_fraction + polish_fraction must be < 1 (the rest is the CMA-ES phase), got "
+                             f"{self.screen_fraction} + {self.polish_fraction}")
+        return self
+
+
 class SearchConfig(_Section):
+    method: Literal["evolve", "paper"]
     seeds: int = Field(ge=1)
     iterations: int = Field(ge=0)
     init: Literal["ddpm", "random"]
@@ -115,5 +139,6 @@ class SearchConfig(_Section):
     ddpm: DDPMConfig
     bo: BOConfig
     gp: GPConfig
+    evolve: EvolveConfig
     statistics: StatisticsConfig
     diagnosis: DiagnosisConfig

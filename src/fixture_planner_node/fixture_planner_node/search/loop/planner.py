@@ -1,5 +1,13 @@
-"""One planning run: initialisation (DDPM refinement rounds or structured-random), BO, final
-verification of the deduplicated archive, and x* = the all-stage-feasible layout with the highest J.
+"""One planning run by one of the methods :data:`METHODS`, final verification, and x* = the
+all-stage-feasible layout with the highest J.
+
+* ``"paper"``: the paper's planner: initialisation (DDPM refinement rounds or structured-random),
+  BO with the mixed kernel, verification of the deduplicated archive.
+* ``"evolve"``: batched evolution over hand-model combinations and a grid polish
+  (:mod:`.evolve`), verification of its best records.
+
+Either runs to its evaluation budget or to a wall-clock budget (``time_budget_s``, anytime: the best
+layout so far is returned when it is spent).
 
 :func:`plan` takes objects: the :class:`~fixture_planner_node.physics.Evaluator` of the product
 (built at the edge, :func:`fixture_planner_node.resolve.load_evaluator`) and the search
@@ -11,7 +19,8 @@ Example:
     >>> from fixture_planner_node.resolve import load_evaluator
     >>> from fixture_planner_node.search import plan
     >>> ev = load_evaluator("shaver", overrides={"search": {"bo": {"pool_size": 64, "pool_refill": 16}}})
-    >>> res = plan(ev, seed=1, seeds=20, iterations=10, init="random")            # doctest: +SKIP
+    >>> res = plan(ev, seed=1, seeds=20, iterations=10, init="random", method="paper")  # doctest: +SKIP
+    >>> res = plan(ev, seed=1, time_budget_s=10.0)                                      # doctest: +SKIP
     >>> res.success, res.layout["J"]                                               # doctest: +SKIP
 """
 from __future__ import annotations
@@ -32,9 +41,15 @@ from ..initialisation.structured_random import random_seeds
 from ..reporting.diagnosis import diagnose
 from ..reporting.statistics import run_statistics
 from .bo import BayesianOptimiser, BORun
+from .evolve import EvolveRun, Evolution, _Meter
 
-#: progress(phase, iteration, total, best_J) with phase in "ddpm", "init", "bo", "verify"
+#: progress(phase, iteration, total, best_J) with phase in "ddpm", "init", "bo", "verify" (method
+#: paper) or "screen", "cma", "polish", "verify" (method evolve: iteration / total = the share of the
+#: budget spent, in thousandths)
 ProgressFn = Callable[[str, int, int, float], None]
+
+#: the planning methods (``search.method`` names the default)
+METHODS = ("evolve", "paper")
 
 
 @dataclass
@@ -76,27 +91,42 @@ class PlanResult:
     timings_s: Dict[str, float] = field(default_factory=dict)
     diagnosis: Optional[Dict[str, Any]] = None
     initial: Optional[InitialData] = None
+    method: str = "paper"
+    evolve: Optional[EvolveRun] = None
+    #: the time budget ended the search (the layout is the best found within it)
+    budget_spent: bool = False
 
 
-def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: int = 0, init: Optional[str] = None,
-         seeds: Optional[int] = None, iterations: Optional[int] = None,
+def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: int = 0, method: Optional[str] = None,
+         init: Optional[str] = None, seeds: Optional[int] = None, iterations: Optional[int] = None,
+         evaluations: Optional[int] = None, time_budget_s: Optional[float] = None,
          weights: Union[None, str, tuple, ObjectiveWeights] = None, progress: Optional[ProgressFn] = None,
          should_stop: Optional[Callable[[], bool]] = None, initial: Optional[InitialData] = None) -> PlanResult:
     """Plan one shared layout over every stage of the evaluator's product.
 
+    Determinism: the same seed and the same evaluation budget (``seeds``/``iterations`` for
+    ``"paper"``, ``evaluations`` for ``"evolve"``) give the same layout. With ``time_budget_s`` the
+    search stops at the deadline instead, so its result depends on the machine's speed and load.
+
     Args:
         evaluator: the product's :class:`Evaluator` (built at the edge: :func:`load_evaluator`).
         search: the search configuration (default ``evaluator.config.search``).
-        seed: random seed (numpy Generator and torch); the same seed gives the same result.
-        init: ``"ddpm"`` or ``"random"`` (default ``search.init``).
-        seeds: number of BO seeds (default ``search.seeds``: 500).
-        iterations: BO iterations (default ``search.iterations``: 1000).
+        seed: random seed (numpy Generator and torch).
+        method: one of :data:`METHODS` (default ``search.method``).
+        init: method paper: ``"ddpm"`` or ``"random"`` (default ``search.init``).
+        seeds: method paper: number of BO seeds (default ``search.seeds``: 500).
+        iterations: method paper: BO iterations (default ``search.iterations``: 1000).
+        evaluations: method evolve: physics evaluations (default ``search.evolve.evaluations``; with
+            ``time_budget_s`` and no ``evaluations`` the time alone bounds the search).
+        time_budget_s: wall-clock budget [s] of the search (None or 0: none). At the budget the run
+            stops at its next step and returns the best layout so far (``budget_spent`` set); the
+            final verification and report (a fraction of a second) come after it.
         weights: objective preset ``"J1"``..``"J10"`` or a triplet (default: the configured J4).
         progress: called as ``progress(phase, iteration, total, best_J)``.
         should_stop: polled between steps; when it returns True the run stops early and returns
             the best layout so far (``cancelled`` is set).
-        initial: the :attr:`PlanResult.initial` of an earlier run to reuse instead of a new
-            initialisation (ablations: the same seeds for every weight setting); its records are
+        initial: method paper: the :attr:`PlanResult.initial` of an earlier run to reuse instead of a
+            new initialisation (ablations: the same seeds for every weight setting); its records are
             re-evaluated under ``weights``. ``init`` and ``seeds`` are then taken from it.
 
     Returns:
@@ -104,7 +134,8 @@ def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: i
 
     Raises:
         TypeError: ``evaluator`` or ``search`` is not the object (a product name, a path, a dict).
-        FixturePlannerError: ``init``, ``seeds`` or ``iterations`` is out of range.
+        FixturePlannerError: ``method``, ``init``, ``seeds``, ``iterations``, ``evaluations`` or
+            ``time_budget_s`` is out of range.
     """
     t_start = time.perf_counter()
     if not isinstance(evaluator, Evaluator):
@@ -113,8 +144,16 @@ def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: i
     search = evaluator.config.search if search is None else search
     if not isinstance(search, SearchConfig):
         raise TypeError(f"plan(search=...) takes a SearchConfig (PlannerConfig.search), got {type(search).__name__}")
+    method = method or search.method
+    if method not in METHODS:
+        raise FixturePlannerError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    deadline = _deadline(t_start, time_budget_s)
+    if method == "evolve":
+        if initial is not None:
+            raise FixturePlannerError("initial= (reused initial data) is for method 'paper' only")
+        return _plan_evolve(evaluator, search, seed, evaluations, deadline, weights, progress, should_stop, t_start)
     init, n_seeds, n_iter = _budget(search, init, seeds, iterations)
-    run = _Run.start(evaluator, search, seed, weights, progress, should_stop)
+    run = _Run.start(evaluator, search, seed, weights, progress, should_stop, deadline)
 
     t0 = time.perf_counter()
     start, n_seeds, ddpm_run, cancelled = _initialise(run, init, n_seeds, initial)
@@ -130,12 +169,69 @@ def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: i
     run.timings["verify"] = time.perf_counter() - t0
     run.report("verify", 1, 1, _best_feasible(run.archive))
 
-    rep, layout, message = _outcome(run, ver, start.init, n_seeds, n_iter, cancelled)
+    spent = run.stopped_by == "time"
+    cancelled = cancelled and run.stopped_by == "stop"
+    rep, layout, message = _outcome(run, ver, start.init, n_seeds, n_iter, cancelled, spent, time_budget_s)
+    if layout is not None:
+        layout.update(method="paper", time_budget_s=float(time_budget_s or 0.0))
     run.timings["total"] = time.perf_counter() - t_start
     return PlanResult(success=ver.success, message=message, cancelled=cancelled, layout=layout, report=rep,
                       statistics=ver.statistics, evaluator=evaluator, archive=run.archive,
                       seed_rows=np.asarray(start.seeds, np.int64), bo_rows=bo_rows, ddpm=ddpm_run, bo=bo_run,
-                      n_evaluations=run.n_eval, timings_s=run.timings, diagnosis=ver.diagnosis, initial=start)
+                      n_evaluations=run.n_eval, timings_s=run.timings, diagnosis=ver.diagnosis, initial=start,
+                      method="paper", budget_spent=spent)
+
+
+def _deadline(t_start: float, time_budget_s: Optional[float]) -> Optional[float]:
+    """``perf_counter`` time at which the budget is spent (None: no budget)."""
+    if time_budget_s is None or time_budget_s == 0:
+        return None
+    b = float(time_budget_s)
+    if not np.isfinite(b) or b < 0:
+        raise FixturePlannerError(f"time_budget_s must be a finite number of seconds >= 0 (0: none), got {time_budget_s!r}")
+    return t_start + b
+
+
+def _plan_evolve(ev: Evaluator, search: SearchConfig, seed: int, evaluations: Optional[int],
+                 deadline: Optional[float], weights, progress: Optional[ProgressFn],
+                 should_stop: Optional[Callable[[], bool]], t_start: float) -> PlanResult:
+    """Method evolve: :class:`.evolve.Evolution`, then verification of its best records."""
+    if evaluations is None and deadline is None:
+        evaluations = search.evolve.evaluations
+    if evaluations is not None and int(evaluations) < 1:
+        raise FixturePlannerError(f"evaluations must be >= 1, got {evaluations}")
+    run = _Run.start(ev, search, seed, weights, progress, should_stop, deadline, with_torch=False)
+    meter = _Meter(None if evaluations is None else int(evaluations), deadline, t_start, run.stop_requested)
+    evo = Evolution(ev, run.space, run.archive, search.evolve, run.weights, run.rng)
+
+    def report(phase: str, used: float, best: float) -> None:
+        run.report(phase, min(int(1000 * used), 1000), 1000, best)
+
+    t0 = time.perf_counter()
+    trace = evo.run(meter, report)
+    run.timings["search"] = time.perf_counter() - t0
+    run.timings["init"] = 0.0
+    run.timings["bo"] = run.timings["search"]
+    run.n_eval = {"init": trace.n_evaluated["screen"], "bo": trace.n_evaluated["cma"] + trace.n_evaluated["polish"],
+                  "verify": 0, **trace.n_evaluated}
+    rows = np.nonzero(np.isin(run.archive.phase_names(), ("cma", "polish")))[0] if len(run.archive) else np.zeros(0, np.int64)
+    t0 = time.perf_counter()
+    ver = _verify(run, rows, top=1000)
+    run.timings["verify"] = time.perf_counter() - t0
+    run.report("verify", 1, 1, _best_feasible(run.archive))
+    spent, cancelled = trace.stopped == "time", trace.stopped == "stop"
+    budget = sum(trace.n_evaluated.values())
+    rep, layout, message = _outcome(run, ver, "screen", 0, 0, cancelled, spent,
+                                    (deadline - t_start) if deadline is not None else None)
+    if layout is not None:
+        layout.update(method="evolve", evaluations=int(budget), time_budget_s=float(deadline - t_start) if deadline else 0.0)
+        for k in ("init", "seeds", "iterations"):
+            layout.pop(k, None)
+    run.timings["total"] = time.perf_counter() - t_start
+    return PlanResult(success=ver.success, message=message, cancelled=cancelled, layout=layout, report=rep,
+                      statistics=ver.statistics, evaluator=ev, archive=run.archive, seed_rows=np.zeros(0, np.int64),
+                      bo_rows=rows, ddpm=None, bo=None, n_evaluations=run.n_eval, timings_s=run.timings,
+                      diagnosis=ver.diagnosis, initial=None, method="evolve", evolve=trace, budget_spent=spent)
 
 
 # ---------------------------------------------------------------------- the steps
@@ -153,23 +249,46 @@ class _Run:
     space: CandidateSpace
     archive: Archive
     report: ProgressFn
-    stop: Callable[[], bool]
+    should_stop: Callable[[], bool]
+    deadline: Optional[float] = None
+    stopped_by: str = ""     # "stop" (should_stop) or "time" (the budget), once either ended the run
     n_eval: Dict[str, int] = field(default_factory=lambda: {"init": 0, "bo": 0, "verify": 0})
     timings: Dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def start(cls, ev: Evaluator, search: SearchConfig, seed: int, weights, progress: Optional[ProgressFn],
-              should_stop: Optional[Callable[[], bool]]) -> "_Run":
-        """Resolve the weights, seed numpy and torch, and create the candidate space and the archive."""
-        import torch
-
+              should_stop: Optional[Callable[[], bool]], deadline: Optional[float] = None,
+              with_torch: bool = True) -> "_Run":
+        """Resolve the weights, seed numpy (and torch), and create the candidate space and the archive."""
         w = ev.config.objective.weights(weights)
         rng = np.random.default_rng(int(seed))
-        torch.set_num_threads(search.torch_threads)
-        gen = torch.Generator().manual_seed(int(seed) & 0xFFFFFFFFFFFF)
+        gen = None
+        if with_torch:
+            import torch
+
+            torch.set_num_threads(search.torch_threads)
+            gen = torch.Generator().manual_seed(int(seed) & 0xFFFFFFFFFFFF)
         space = CandidateSpace(ev, search.canonical_hand_order)
         return cls(ev, search, w, int(seed), rng, gen, space, Archive(space, ev.n_stages),
-                   progress or (lambda *a: None), should_stop or (lambda: False))
+                   progress or (lambda *a: None), should_stop or (lambda: False), deadline)
+
+    def stop_requested(self) -> bool:
+        """``should_stop()`` only (the evolve method's meter checks the deadline itself)."""
+        if self.should_stop():
+            self.stopped_by = self.stopped_by or "stop"
+            return True
+        return False
+
+    def stop(self) -> bool:
+        """The run is to end now: ``should_stop()``, or the time budget is spent."""
+        if self.stopped_by:
+            return True
+        if self.stop_requested():
+            return True
+        if self.deadline is not None and time.perf_counter() >= self.deadline:
+            self.stopped_by = "time"
+            return True
+        return False
 
 
 def _budget(search: SearchConfig, init: Optional[str], seeds: Optional[int],
@@ -280,19 +399,20 @@ class _Verified:
     n_unique: int
 
 
-def _verify(run: _Run, bo_rows: np.ndarray) -> _Verified:
-    """Re-evaluate every unique record of the archive and pick x* (highest J among the all-stage
-    feasible, else the highest J); statistics over the BO rows."""
+def _verify(run: _Run, bo_rows: np.ndarray, top: Optional[int] = None) -> _Verified:
+    """Re-evaluate every unique record of the archive (the ``top`` best only, when given) and pick x*
+    (highest J among the all-stage feasible, else the highest J); statistics over the BO rows."""
     archive, ev, w = run.archive, run.ev, run.weights
     run.report("verify", 0, 1, _best_feasible(archive))
-    uniq = archive.unique_rows()
+    all_uniq = archive.unique_rows()
+    uniq = all_uniq if top is None else np.sort(archive.best_rows(top))
     ver = ev.evaluate_batch(archive.positions(uniq), archive.models[uniq], weights=w)
     run.n_eval["verify"] = len(uniq)
     feas = ver.all_feasible
     stats = run_statistics(archive, bo_rows, run.search.statistics.trim_fraction, run.search.statistics.top_n)
     stats["n_evaluations"] = dict(run.n_eval)
-    stats["unique_records"] = int(len(uniq))
-    stats["unique_all_feasible_archive"] = int(feas.sum())
+    stats["unique_records"] = int(len(all_uniq))
+    stats["unique_all_feasible_archive"] = int(feas.sum() if top is None else archive.all_feasible[all_uniq].sum())
     diag = None
     if feas.any():
         order = np.lexsort((np.arange(len(uniq)), -ver.J, ~feas))
@@ -305,8 +425,9 @@ def _verify(run: _Run, bo_rows: np.ndarray) -> _Verified:
     return _Verified(best, success, stats, diag, int(len(uniq)))
 
 
-def _outcome(run: _Run, ver: _Verified, init: str, n_seeds: int, n_iter: int,
-             cancelled: bool) -> Tuple[Optional[LayoutReport], Optional[Dict[str, Any]], str]:
+def _outcome(run: _Run, ver: _Verified, init: str, n_seeds: int, n_iter: int, cancelled: bool,
+             spent: bool = False, budget_s: Optional[float] = None
+             ) -> Tuple[Optional[LayoutReport], Optional[Dict[str, Any]], str]:
     """x*'s detailed report, its layout JSON and the run's message."""
     rep = layout = None
     if ver.best >= 0:
@@ -324,6 +445,8 @@ def _outcome(run: _Run, ver: _Verified, init: str, n_seeds: int, n_iter: int,
         message = "no layout was evaluated"
     if cancelled:
         message = "cancelled; best so far: " + message
+    elif spent:
+        message = f"time budget of {budget_s:g} s spent; best so far: " + message
     if layout is not None:
         layout["success"] = bool(ver.success)
         layout["message"] = message

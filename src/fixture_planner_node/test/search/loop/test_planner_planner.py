@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from fixture_planner_node.config import load_config
+from fixture_planner_node.errors import FixturePlannerError
 from fixture_planner_node.layout_io import layout_from_dict
 from fixture_planner_node.resolve import load_evaluator
 from fixture_planner_node.search import plan
@@ -110,3 +111,43 @@ def test_search_section_is_the_evaluators_unless_given(evaluators, tiny_config):
     assert packaged.config.search.ddpm.rounds != tiny.search.ddpm.rounds
     again = plan(packaged, search=tiny.search, seed=0, seeds=10, iterations=3)
     assert json.dumps(again.layout, sort_keys=True) == json.dumps(res.layout, sort_keys=True)
+
+
+# ---------------------------------------------------------------------- methods and time budget
+@pytest.mark.parametrize("init, seed, hands, J", [
+    # recorded with the planner before the methods existed (commit 66159a7): the paper method is unchanged
+    ("random", 2, [["SGB20", [0.027, 0.007, 0.0]], ["SGB10", [0.073, -0.005, 0.0]], ["SGB40", [0.139, -0.004, 0.006]]],
+     0.4013826298204046),
+    ("ddpm", 1, [["SGB20", [0.014, 0.015, 0.0]], ["SGB20", [0.101, 0.016, 0.0]], ["SGB20", [0.141, -0.014, 0.006]]],
+     0.9355495093541344),
+])
+def test_paper_method_gives_the_same_layout_as_before(evaluators, tiny_search, init, seed, hands, J):
+    res = plan(evaluators.get("shaver"), search=tiny_search, seed=seed, init=init, seeds=30, iterations=20,
+               method="paper")
+    assert [[h["model"], h["position"]] for h in res.layout["hands"]] == hands
+    assert res.layout["J"] == pytest.approx(J, abs=1e-12)
+    assert res.method == "paper" and res.layout["method"] == "paper" and not res.budget_spent
+
+
+def test_method_selection(evaluators, tiny_search):
+    ev = evaluators.get("shaver")
+    with pytest.raises(FixturePlannerError, match="method must be one of evolve, paper, got 'bogus'"):
+        plan(ev, search=tiny_search, method="bogus")
+    # no method: the configured search.method
+    evolve_cfg = tiny_search.model_copy(update={"method": "evolve"})
+    res = plan(ev, search=evolve_cfg, seed=0, evaluations=3000)
+    assert res.method == "evolve" and res.evolve is not None and res.bo is None and res.ddpm is None
+    res = plan(ev, search=tiny_search, seed=0, seeds=10, iterations=3)
+    assert res.method == "paper" and res.evolve is None and len(res.bo_rows) == 3
+    with pytest.raises(FixturePlannerError, match="time_budget_s must be a finite number"):
+        plan(ev, search=tiny_search, time_budget_s=-1.0)
+
+
+def test_paper_method_returns_the_best_so_far_at_the_time_budget(evaluators, tiny_search):
+    ev = evaluators.get("shaver")
+    res = plan(ev, search=tiny_search, seed=0, init="random", seeds=30, iterations=100000, time_budget_s=2.0,
+               method="paper")
+    assert res.budget_spent and not res.cancelled and 0 < len(res.bo_rows) < 100000
+    assert res.timings_s["init"] + res.timings_s["bo"] < 2.0 + 10.0
+    assert res.message.startswith("time budget of 2 s spent; best so far")
+    assert res.layout is not None and res.layout["time_budget_s"] == 2.0

@@ -1,0 +1,354 @@
+"""Method ``evolve``: batched evolution over hand-model combinations, then a grid polish.
+
+Every phase evaluates layouts in large batches (the vectorised evaluator costs tens of microseconds
+per layout in a batch of thousands, milliseconds one at a time), all on G_0:
+
+1. **screen**: structured-random layouts (each hand where its model is covered). They rank the
+   hand-model combinations and give each its best starting layout.
+2. **cma**: ``instances`` CMA-ES runs (the ``cma`` library) advanced together, one per model
+   combination (models fixed per hand, the six hand coordinates continuous in the G_0 bounding box,
+   snapped to the nearest G_0 point). One generation of every run is one evaluation batch. A run
+   that stops improving (``stall_generations``), or whose step falls below the G_0 pitch, restarts
+   on the next combination of the screening ranking, later on the combination whose best layout is
+   best (with a smaller step each revisit).
+3. **polish**: steepest-ascent climbing on the G_0 grid from the ``polish_parents`` best distinct
+   all-stage-feasible layouts: every single-hand move within ``polish_radius_m``, every model change
+   and every two-hand move within ``polish_pair_radius_m``, one batch per step. It settles the best
+   layout on its local grid optimum and collects the near-optimal feasible neighbours, the
+   alternatives the operator can pick from when one placement is blocked.
+
+When the polish has converged with budget left, the cycle repeats (CMA-ES restarts, polish).
+
+The fitness of a layout is ``J + 1`` when it is all-stage feasible and ``J`` otherwise: feasible
+layouts always rank first, and J (soft feasibility included) still orders the infeasible ones.
+
+The archive keeps every all-stage-feasible layout evaluated (deduplicated) and the screening
+sample; infeasible layouts of the later phases are evaluated and counted but not stored (a long
+time budget evaluates millions).
+
+Budget: ``evaluations`` physics evaluations (deterministic: the same seed and number give the same
+layout), or a wall-clock deadline, whichever comes first; the phases split the budget by
+``screen_fraction`` and ``polish_fraction``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional, Tuple
+
+import numpy as np
+
+from ...config.search import EvolveConfig
+from ..encoding.archive import Archive
+from ..encoding.candidates import CandidateSpace
+
+
+@dataclass
+class EvolveRun:
+    """Trace of one ``evolve`` search: evaluations per phase, CMA-ES generations and restarts, polish
+    steps, and the best all-stage-feasible J after each batch (``trace``: (evaluations so far,
+    seconds, best J))."""
+
+    n_evaluated: Dict[str, int] = field(default_factory=lambda: {"screen": 0, "cma": 0, "polish": 0})
+    generations: int = 0
+    restarts: int = 0
+    polish_steps: int = 0
+    cycles: int = 0
+    trace: List[Tuple[int, float, float]] = field(default_factory=list)
+    stopped: str = ""          # "evaluations", "time", "stop" (should_stop) or "" (ran out of work)
+
+
+class _Meter:
+    """The budget: evaluations and/or a deadline; ``used()`` is the larger fraction spent."""
+
+    def __init__(self, evaluations: Optional[int], deadline: Optional[float], t0: float,
+                 should_stop: Callable[[], bool]):
+        self.evaluations = evaluations
+        self.deadline = deadline
+        self.t0 = t0
+        self.n = 0
+        self.should_stop = should_stop
+        self.reason = ""
+
+    def used(self) -> float:
+        f = 0.0 if self.evaluations is None else self.n / self.evaluations
+        if self.deadline is not None:
+            f = max(f, (time.perf_counter() - self.t0) / max(self.deadline - self.t0, 1e-9))
+        return f
+
+    def left(self) -> Optional[int]:
+        return None if self.evaluations is None else self.evaluations - self.n
+
+    def done(self) -> bool:
+        if self.reason:
+            return True
+        if self.evaluations is not None and self.n >= self.evaluations:
+            self.reason = "evaluations"
+        elif self.deadline is not None and time.perf_counter() >= self.deadline:
+            self.reason = "time"
+        elif self.should_stop():
+            self.reason = "stop"
+        return bool(self.reason)
+
+
+class Evolution:
+    """One ``evolve`` search on an archive (see the module docstring).
+
+    Args:
+        ev: the evaluator; space: the candidate space; archive: where the records go.
+        cfg: the ``search.evolve`` section; weights: objective weights; rng: the run's Generator.
+    """
+
+    def __init__(self, ev, space: CandidateSpace, archive: Archive, cfg: EvolveConfig, weights,
+                 rng: np.random.Generator):
+        from scipy.spatial import cKDTree
+
+        self.ev, self.space, self.archive, self.cfg, self.weights, self.rng = ev, space, archive, cfg, weights, rng
+        self.xy = space.points[:, :2]
+        self.lo = space.lo[:2]
+        self.span = space.span[:2]
+        self.tree = cKDTree(self.xy)
+        self.out = EvolveRun()
+        self.best = float("nan")
+        self._nbr: Dict[Tuple[int, float], np.ndarray] = {}
+        self.combo_best: Dict[Tuple[int, int, int], Tuple[float, np.ndarray]] = {}
+        self.combo_visits: Dict[Tuple[int, int, int], int] = {}
+
+    # ------------------------------------------------------------------ evaluation
+    def _evaluate(self, idx: np.ndarray, models: np.ndarray, phase: str, meter: _Meter,
+                  keep_all: bool = False) -> np.ndarray:
+        """Fitness (N,) of candidates (hand order as given); records all-stage-feasible ones (all
+        with ``keep_all``) in the archive, deduplicated. Already archived candidates are not
+        re-evaluated. Truncated to the evaluations left (the rest get -inf)."""
+        idx = np.asarray(idx, np.int64).reshape(-1, 3)
+        models = np.asarray(models, np.int64).reshape(-1, 3)
+        fit = np.full(len(idx), -np.inf)
+        left = meter.left()
+        ci, cm = self.space.order(idx, models)
+        keys = self.space.keys(ci, cm)
+        a = self.archive
+        known = np.fromiter((a._keys.get(int(k), -1) for k in keys.tolist()), np.int64, count=len(keys))
+        have = known >= 0
+        if have.any():
+            r = known[have]
+            fit[have] = a.J[r] + a.all_feasible[r]
+        todo = np.nonzero(~have)[0]
+        if left is not None:
+            todo = todo[:max(left, 0)]
+        if len(todo) == 0:
+            return fit
+        res = self.ev.evaluate_batch(self.space.positions(ci[todo]), cm[todo], weights=self.weights)
+        meter.n += len(todo)
+        self.out.n_evaluated[phase] += len(todo)
+        feas = res.all_feasible
+        fit[todo] = res.J + feas
+        sel = np.arange(len(todo)) if keep_all else np.nonzero(feas)[0]
+        if len(sel):
+            # the first of the duplicates within this batch only
+            _, first = np.unique(keys[todo[sel]], return_index=True)
+            sel = sel[np.sort(first)]
+            new = ~a.contains(keys[todo[sel]])
+            sel = sel[new]
+            if len(sel):
+                a.add(ci[todo[sel]], cm[todo[sel]], res, phase, self.out.generations, rows=sel)
+        if feas.any():
+            b = float(res.J[feas].max())
+            if not b <= self.best:
+                self.best = b
+        self.out.trace.append((meter.n, time.perf_counter() - meter.t0, self.best))
+        # the best layout of each model combination (its hands in the order given)
+        order = np.argsort(-fit, kind="stable")
+        for r in order[: min(len(order), 64)]:
+            if not np.isfinite(fit[r]):
+                break
+            c = tuple(int(m) for m in models[r])
+            cur = self.combo_best.get(c)
+            if cur is None or fit[r] > cur[0]:
+                self.combo_best[c] = (float(fit[r]), idx[r].copy())
+        return fit
+
+    # ------------------------------------------------------------------ phases
+    def screen(self, meter: _Meter, share: float, progress) -> None:
+        """Structured-random layouts until ``share`` of the budget is used."""
+        cfg = self.cfg
+        while not meter.done() and meter.used() < share:
+            n = cfg.batch if meter.left() is None else min(cfg.batch, meter.left(),
+                                                           max(int(share * meter.evaluations) - meter.n, 1))
+            idx, models = self.space.sample(self.rng, n)
+            fit = self._evaluate(idx, models, "screen", meter, keep_all=True)
+            for r in np.argsort(-fit, kind="stable"):   # every combination's best, not only the top 64
+                c = tuple(int(m) for m in models[r])
+                cur = self.combo_best.get(c)
+                if cur is None or fit[r] > cur[0]:
+                    self.combo_best[c] = (float(fit[r]), idx[r].copy())
+            progress("screen", meter.used(), self.best)
+
+    def _norm(self, idx: np.ndarray) -> np.ndarray:
+        return ((self.xy[idx] - self.lo) / self.span).reshape(-1)
+
+    def _new_es(self, combo, x0: np.ndarray, sigma: float):
+        import cma
+
+        # no "bounds" option: its boundary handler costs more than the evaluation; samples are
+        # clipped to the box here and penalised by their distance outside it
+        opts = {"popsize": self.cfg.popsize, "randn": self._randn, "seed": float("nan"),
+                "verbose": -9, "verb_log": 0, "verb_disp": 0, "tolfun": 0.0, "tolflatfitness": 10 ** 9,
+                "tolx": 0.25 * float(np.min(self.pitch / self.span))}
+        es = cma.CMAEvolutionStrategy(np.clip(x0, 0.0, 1.0), sigma, opts)
+        return {"es": es, "combo": combo, "best": -np.inf, "stall": 0}
+
+    def _randn(self, *shape):
+        return self.rng.standard_normal(shape)
+
+    def _next_start(self, active) -> Optional[Tuple[Tuple[int, int, int], np.ndarray, float]]:
+        """The next combination to run and its start: untried combinations by screening rank, then
+        the best combination not running (a smaller step each revisit)."""
+        running = {r["combo"] for r in active}
+        ranked = sorted(self.combo_best.items(), key=lambda kv: (-kv[1][0], kv[0]))
+        for c, (f, idx) in ranked:
+            if c not in running and self.combo_visits.get(c, 0) == 0:
+                self.combo_visits[c] = 1
+                return c, self._norm(idx), self.cfg.sigma0
+        for c, (f, idx) in ranked:
+            if c not in running:
+                v = self.combo_visits.get(c, 0)
+                self.combo_visits[c] = v + 1
+                return c, self._norm(idx), self.cfg.sigma0 * 0.5 ** min(v, 4)
+        return None
+
+    def cma(self, meter: _Meter, share: float, progress) -> None:
+        """Parallel CMA-ES runs over model combinations until ``share`` of the budget is used."""
+        self.pitch = self.ev.config.surface.grid_pitch_m
+        active: List[dict] = []
+        while len(active) < self.cfg.instances:
+            nxt = self._next_start(active)
+            if nxt is None:
+                break
+            active.append(self._new_es(*nxt))
+        idle = 0
+        while active and not meter.done() and meter.used() < share and idle < 50:
+            xs = [r["es"].ask() for r in active]
+            X = np.asarray([x for xx in xs for x in xx])
+            outside = (np.abs(X - np.clip(X, 0.0, 1.0))).sum(axis=1)
+            idx = self.space.snap(self.lo + np.clip(X, 0.0, 1.0).reshape(-1, 3, 2) * self.span)
+            models = np.repeat(np.asarray([r["combo"] for r in active], np.int64), [len(x) for x in xs], axis=0)
+            n_before = meter.n
+            fit = self._evaluate(idx, models, "cma", meter)
+            idle = idle + 1 if meter.n == n_before else 0     # every sample already known: converged
+            self.out.generations += 1
+            k = 0
+            for j, r in enumerate(active):
+                f = fit[k:k + len(xs[j])]
+                pen = outside[k:k + len(xs[j])]
+                k += len(xs[j])
+                if not np.isfinite(f).all():   # truncated by the evaluation budget: the run ends here
+                    r["stall"] = 10 ** 9
+                    continue
+                r["es"].tell(xs[j], list(pen - f))
+                fb = float(f.max())
+                if fb > r["best"] + 1e-12:
+                    r["best"], r["stall"] = fb, 0
+                else:
+                    r["stall"] += 1
+            for j, r in enumerate(active):
+                if r["stall"] >= self.cfg.stall_generations or r["es"].stop():
+                    nxt = self._next_start(active)
+                    if nxt is not None:
+                        active[j] = self._new_es(*nxt)
+                        self.out.restarts += 1
+            progress("cma", meter.used(), self.best)
+
+    def _neighbours(self, point: int, radius: float) -> np.ndarray:
+        key = (int(point), float(radius))
+        n = self._nbr.get(key)
+        if n is None:
+            n = np.asarray(self.tree.query_ball_point(self.xy[point], radius + 1e-9), np.int64)
+            n = n[n != point]
+            self._nbr[key] = n
+        return n
+
+    def _moves(self, idx: np.ndarray, models: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """The grid neighbourhood of one layout: single-hand moves, model changes, two-hand moves."""
+        cfg = self.cfg
+        out_i, out_m = [], []
+        for h in range(3):
+            nb = self._neighbours(idx[h], cfg.polish_radius_m)
+            i = np.repeat(idx[None], len(nb), axis=0)
+            i[:, h] = nb
+            out_i.append(i)
+            out_m.append(np.repeat(models[None], len(nb), axis=0))
+            for m in range(self.space.n_models):
+                if m != models[h]:
+                    mm = models.copy()
+                    mm[h] = m
+                    out_i.append(idx[None].copy())
+                    out_m.append(mm[None])
+        if cfg.polish_pair_radius_m > 0:
+            for h1, h2 in ((0, 1), (0, 2), (1, 2)):
+                n1 = self._neighbours(idx[h1], cfg.polish_pair_radius_m)
+                n2 = self._neighbours(idx[h2], cfg.polish_pair_radius_m)
+                if len(n1) and len(n2):
+                    a, b = np.meshgrid(n1, n2, indexing="ij")
+                    i = np.repeat(idx[None], a.size, axis=0)
+                    i[:, h1], i[:, h2] = a.ravel(), b.ravel()
+                    out_i.append(i)
+                    out_m.append(np.repeat(models[None], a.size, axis=0))
+        return np.concatenate(out_i), np.concatenate(out_m)
+
+    def polish(self, meter: _Meter, progress) -> bool:
+        """Steepest-ascent grid climbing from the best distinct feasible layouts; returns True when
+        every climb reached a local optimum (False: the budget ended it)."""
+        a = self.archive
+        par = a.best_rows(self.cfg.polish_parents)
+        par = par[a.all_feasible[par]]
+        if len(par) == 0:
+            return True
+        cur = [(a.idx[r].copy(), a.models[r].copy(), float(a.J[r]) + 1.0) for r in par]
+        alive = list(range(len(cur)))
+        while alive and not meter.done():
+            cand_i, cand_m, owner = [], [], []
+            for c in alive:
+                i, m = self._moves(cur[c][0], cur[c][1])
+                cand_i.append(i)
+                cand_m.append(m)
+                owner.append(np.full(len(i), c))
+            I, M, O = np.concatenate(cand_i), np.concatenate(cand_m), np.concatenate(owner)
+            fit = self._evaluate(I, M, "polish", meter)
+            self.out.polish_steps += 1
+            still = []
+            for c in alive:
+                sel = np.nonzero(O == c)[0]
+                j = sel[np.argmax(fit[sel])]
+                if fit[j] > cur[c][2] + 1e-12:
+                    cur[c] = (I[j].copy(), M[j].copy(), float(fit[j]))
+                    still.append(c)
+            alive = still
+            progress("polish", meter.used(), self.best)
+        return not alive
+
+    # ------------------------------------------------------------------ the search
+    def run(self, meter: _Meter, progress: Callable[[str, float, float], None]) -> EvolveRun:
+        """Screen, then cycles of CMA-ES and polish until the budget is spent (or nothing is left
+        to do); returns the trace."""
+        cfg = self.cfg
+        self.screen(meter, cfg.screen_fraction, progress)
+        cma_end = 1.0 - cfg.polish_fraction
+        stale = 0
+        while not meter.done():
+            self.out.cycles += 1
+            before = meter.n
+            self.cma(meter, cma_end, progress)
+            converged = self.polish(meter, progress)
+            if meter.done():
+                break
+            if meter.n == before:       # nothing was evaluated (every candidate known): stop
+                stale += 1
+                if stale >= 3:
+                    break
+            # the polish converged early: the next cycle splits what is left the same way
+            left = 1.0 - meter.used()
+            cma_end = meter.used() + left * (1.0 - cfg.polish_fraction)
+            if not converged:
+                break
+        self.out.stopped = meter.reason
+        return self.out
