@@ -50,11 +50,13 @@ SIM_BRIDGE_PARAMS = {
     "directional.approach_height_m": 0.015,
     "directional.default_translation_rate_m_s": 0.004,
     "directional.default_rotation_rate_rad_s": 0.04,
-    # eight processes share two cores here: a 50 Hz stream can pause for a quarter second
-    # without the sensor having stopped, so the F/T watchdog waits twice the real cell's time
-    "limits.ft_timeout_s": 0.5,
+    # eight processes share two cores here: a 50 Hz stream can pause for half a second without
+    # the sensor having stopped (0.503-0.508 s seen at load 3-7). The arm rests from
+    # limits.input_hold_s (0.15 s) on, so a longer watchdog adds no load: it fails the trial
+    # only after 1 s of silence (the real cell: 0.25 s)
+    "limits.ft_timeout_s": 1.0,
     # ... and so can the fixture's 20 Hz state (the real cell: 0.3 s)
-    "limits.fixture_state_timeout_s": 0.5,
+    "limits.fixture_state_timeout_s": 1.0,
 }
 #: The twin's object is at rest a few control cycles after a trial; the real cell keeps the
 #: sequencer's 0.5 s default.

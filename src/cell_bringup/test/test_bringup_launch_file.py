@@ -59,7 +59,7 @@ def test_cell_bringup_starts_the_simulated_list(tmp_path):
     cell = CellBringup("screwdriver", tmp_path, bag_name="b", bags_dir=tmp_path / "bags")
     argv = {p.name: p.argv for p in cell.plan()}
     assert set(argv) == {s.name for s in sim_cell("screwdriver", tmp_path / "dev", 1)}
-    assert "limits.ft_timeout_s:=0.5" in argv["iiwa_bridge"]
+    assert "limits.ft_timeout_s:=1.0" in argv["iiwa_bridge"]
     assert f"output_dir:={(tmp_path / 'bags').resolve()}" in argv["recorder"]
 
 

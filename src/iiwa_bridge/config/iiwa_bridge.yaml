@@ -15,6 +15,7 @@ limits:                       # the safety guard (command_guard.py); stops motio
   max_external_torque_nm: 15.0
   ft_timeout_s: 0.25          # newest F/T sample (its stamp's time) this old stops motion (DynPick: 50 Hz)
   fixture_state_timeout_s: 0.3  # no /fixture/state for this long stops motion (balloon_hand_io: >= 10 Hz)
+  input_hold_s: 0.15          # either input this old: the arm rests (no new setpoint) until it is fresh
   workspace_min_m: [0.15, -0.5, 0.02]   # TCP position box, world frame
   workspace_max_m: [0.9, 0.5, 0.9]
 

@@ -135,8 +135,18 @@ class LimitsConfig(_Strict):
     max_external_torque_nm: float = Field(15.0, gt=0)
     ft_timeout_s: float = Field(0.25, gt=0)            # newest F/T sample this old stops motion
     fixture_state_timeout_s: float = Field(0.3, gt=0)  # no /fixture/state for this long stops motion
+    # the newest F/T sample or fixture state this old: the arm rests until fresh ones come
+    # (3 F/T periods at 50 Hz, 3 fixture-state periods at 20 Hz; below both timeouts)
+    input_hold_s: float = Field(0.15, gt=0)
     workspace_min_m: Vec3 = (0.15, -0.5, 0.02)          # TCP box, world frame
     workspace_max_m: Vec3 = (0.9, 0.5, 0.9)
+
+    @model_validator(mode="after")
+    def _hold_below_timeouts(self):
+        if self.input_hold_s >= min(self.ft_timeout_s, self.fixture_state_timeout_s):
+            raise ValueError(f"input_hold_s {self.input_hold_s} must be below ft_timeout_s "
+                             f"{self.ft_timeout_s} and fixture_state_timeout_s {self.fixture_state_timeout_s}")
+        return self
 
     @model_validator(mode="after")
     def _box(self):

@@ -362,6 +362,10 @@ class IiwaBridgeNode(Node):
         if self.core.last_error:
             self._log_error_once(f"unexpected error in the control cycle: {self.core.last_error}")
         self._publish_active()
+        if self.core.just_held is not None:
+            self.get_logger().warn(f"motion holds: {self.core.just_held} (hold {self.core.config.limits.input_hold_s} s, "
+                                   f"timeouts F/T {self.core.config.limits.ft_timeout_s} s, fixture state "
+                                   f"{self.core.config.limits.fixture_state_timeout_s} s)")
         if self.core.stall_guard.just_stalled:
             self.get_logger().warn(
                 f"control loop was not scheduled for {self.core.stall_guard.last_stall_s:.2f} s; "

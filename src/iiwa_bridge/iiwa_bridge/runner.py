@@ -21,6 +21,15 @@ judged and the operation is not advanced: nothing is commanded, the arm rests at
 setpoint. Every other stop (limits, fault, workspace, disarm, cancel, a vanished client) still
 acts at once (:class:`cell_common.timing.StallGuard`).
 
+An input that is late but not yet timed out holds the motion: while the newest F/T sample or
+fixture state is older than ``limits.input_hold_s`` the operation is not advanced (the arm rests
+at its last setpoint, one control period ahead), and it goes on from there when fresh ones come.
+Only an input that stays silent for its timeout (``ft_timeout_s``, ``fixture_state_timeout_s``)
+fails the operation. Pushing on while the fixture load is unobserved is what the timeouts guard
+against; resting does not add load, so a sensor stream that pauses for a few tenths of a second
+on a busy host (the simulated cell: the twin that hosts the DynPick emulator shares two cores
+with seven processes) costs a pause, not the trial.
+
 A goal is validated before anything moves (:mod:`iiwa_bridge.goal_validation`): a bad field
 raises :class:`~iiwa_bridge.errors.InvalidGoalError` from :meth:`BridgeCore.start`, naming the
 field and the value. An unexpected exception inside a cycle (a primitive, the guard, a backend
@@ -193,6 +202,9 @@ class BridgeCore:
         self.guard = self._make_guard(config)
         self.validator = GoalValidator(config, geometry)
         self.stall_guard = StallGuard(config.control.stall_s, config.control.stall_settle_s)
+        self.input_holds = 0               # motion holds for a late input (diagnostics)
+        self.just_held: str | None = None  # the latest cycle began such a hold: why (log it)
+        self._holding = False
         self.clock = clock
         self.joint_state_timeout_s = joint_state_timeout_s
         self.world_T_base = geometry.world_T_base
@@ -503,9 +515,26 @@ class BridgeCore:
                     self._finish(False, str(stop), now, stop)
                     issued = stop
                 elif current:
-                    self._advance(now, state, wrench_time)
+                    late = self._late_input(now, wrench_time)
+                    self.just_held = late if late is not None and not self._holding else None
+                    self._holding = late is not None
+                    if late is None:
+                        self._advance(now, state, wrench_time)
+                    elif self.just_held is not None:
+                        self.input_holds += 1
         self.backend.tick(dt)
         return issued
+
+    def _late_input(self, now: float, wrench_time: float | None) -> str | None:
+        """Why the motion must rest this cycle (an input older than ``input_hold_s``), or None.
+        Missing inputs are the guard's (it stops on them)."""
+        hold_s = self.config.limits.input_hold_s
+        if self.require_ft and wrench_time is not None and now - wrench_time > hold_s:
+            return f"newest F/T sample {now - wrench_time:.3f} s old"
+        state_time = self._fixture_state_time
+        if self.require_fixture_state and state_time is not None and now - state_time > hold_s:
+            return f"last fixture state {now - state_time:.3f} s old"
+        return None
 
     def _advance(self, now: float, state, wrench_time) -> None:
         obs = Observation(now, self._q_cmd.copy(), state.q.copy(),

@@ -112,6 +112,40 @@ def test_ft_timeout_stops_one_cycle_after_the_deadline(make_harness, screwdriver
     assert_stopped_in_cycle(h, q0, q1, moving)
 
 
+def test_a_late_ft_stream_holds_the_motion_and_the_operation_goes_on(make_harness, screwdriver):
+    """A 0.2 s gap in the F/T stream (above input_hold_s 0.15 s, below ft_timeout_s 0.25 s): the
+    arm rests from the hold on, nothing is commanded while the load is unobserved, and the
+    operation continues and succeeds when the samples come back."""
+    h = make_harness("screwdriver", screwdriver[1])
+    lim = h.core.config.limits
+    assert lim.input_hold_s < 0.2 < lim.ft_timeout_s
+    start(h)
+    gap = range(TRIGGER_CYCLE, TRIGGER_CYCLE + 20)             # 20 cycles of 10 ms: no sample
+    seen = []
+
+    def wrench(hh):
+        k = len(hh.cycles)
+        seen.append(k)
+        return None if k in gap else np.zeros(6)
+    h.run(wrench)
+    assert h.core.result.success, h.core.result.failure_reason
+    assert h.core.input_holds == 1
+    q = [c.q for c in h.cycles]
+    # from one cycle after the hold begins (the last setpoint, one period ahead, is reached)
+    # to the end of the gap the arm does not move; before and after it does
+    first_held = TRIGGER_CYCLE + int(round(lim.input_hold_s / 0.01)) + 1
+    for k in range(first_held + 1, gap.stop):
+        np.testing.assert_array_equal(q[k], q[first_held])
+    assert np.max(np.abs(q[TRIGGER_CYCLE] - q[TRIGGER_CYCLE - 1])) > 1e-5
+    assert np.max(np.abs(q[gap.stop + 2] - q[gap.stop - 1])) > 1e-5
+
+
+def test_the_hold_must_be_below_both_timeouts():
+    with pytest.raises(ValueError, match="input_hold_s 0.3 must be below"):
+        LimitsConfig(input_hold_s=0.3)
+    LimitsConfig(input_hold_s=0.2)
+
+
 def test_workspace_box(make_harness, screwdriver):
     narrow = BridgeConfig(limits=LimitsConfig(workspace_max_m=(0.9, 0.5, 0.225)))
     h = make_harness("screwdriver", screwdriver[1], narrow)
