@@ -1,8 +1,8 @@
 """A repair applied on the simulated cell as a real cell would (cell_bringup.repair_procedure over
-the real nodes: the twin, balloon_hand_io, iiwa_bridge, ft_sensor; the test's node stands in for
-the planner and publishes the layouts): the Hand-E holds the screwdriver, the fixture lets go,
+the real nodes: the planner, the twin, balloon_hand_io, iiwa_bridge, ft_sensor; the test's node
+stands in for the sequencer): the Hand-E holds the screwdriver, the fixture lets go,
 the arm lifts it, hand 3 moves 12 mm on the worktable (the twin moves it only now, under the held
-product), the arm lowers it until the pads take it, the fixture grips, the Hand-E lets go; the
+product, once the planner adopted the repaired layout), the arm lowers it until the pads take it, the fixture grips, the Hand-E lets go; the
 product is held by all three hands again and the twin never lost it."""
 import copy
 import json
@@ -16,16 +16,6 @@ ROOT = Path(__file__).resolve().parents[1]
 LAYOUT = json.loads((ROOT / "src/fixture_planner_node/examples/screwdriver_layout.json").read_text())
 
 
-def _layout_msg(layout):
-    from fixture_msgs.msg import BalloonHand, FixtureLayout
-    msg = FixtureLayout(product="screwdriver")
-    for h in layout["hands"]:
-        hand = BalloonHand(id=h["id"], model=h["model"])
-        hand.position.x, hand.position.y, hand.position.z = h["position"]
-        msg.hands.append(hand)
-    return msg
-
-
 @pytest.fixture
 def cell(tmp_path):
     from cell_bringup.bringup import CellBringup
@@ -35,8 +25,9 @@ def cell(tmp_path):
     # this machine runs other jobs: a fixture state or F/T sample may pause longer than the
     # simulated cell's 0.5 s without the fixture having stopped (a timing stop is not the subject)
     bridge = {**SIM_BRIDGE_PARAMS, "limits.fixture_state_timeout_s": 2.0, "limits.ft_timeout_s": 2.0}
-    bringup = CellBringup("screwdriver", tmp_path / "cell", bag_name="b", bags_dir=tmp_path / "bags",
-                          exclude=("planner", "cell_sequencer", "recorder"), bridge_params=bridge)
+    bringup = CellBringup("screwdriver", tmp_path / "cell", ROOT / "src/fixture_planner_node/examples/screwdriver_layout.json",
+                          bag_name="b", bags_dir=tmp_path / "bags", exclude=("cell_sequencer", "recorder"),
+                          bridge_params=bridge)
     client = None
     try:
         bringup.start()
@@ -55,7 +46,6 @@ def test_the_hand_over_moves_a_hand_under_the_held_product(cell, tmp_path):
     from cell_description.products import load_product
     from cell_description.qos import LATCHED
     from fixture_msgs.action import RunOperation
-    from fixture_msgs.msg import FixtureLayout
     from rclpy.callback_groups import ReentrantCallbackGroup
 
     from cell_bringup.repair_procedure import apply_repair
@@ -64,8 +54,6 @@ def test_the_hand_over_moves_a_hand_under_the_held_product(cell, tmp_path):
 
     bringup, client = cell
     node = client.node
-    planner = node.create_publisher(FixtureLayout, topics.FIXTURE_LAYOUT, LATCHED)
-    planner.publish(_layout_msg(LAYOUT))
     client.wait_for(lambda: client.layout is not None, 60, "the layout")
     client.fixture_ready(60.0)
     client.arm_fixture()
@@ -85,16 +73,12 @@ def test_the_hand_over_moves_a_hand_under_the_held_product(cell, tmp_path):
     repaired = copy.deepcopy(LAYOUT)
     next(h for h in repaired["hands"] if h["id"] == 3)["position"][0] += 0.012
 
-    class Hooks(RepairStep):
-        def publish_layout(self, layout):          # the planner's part: make it the cell's layout
-            planner.publish(_layout_msg(layout))
-            super().publish_layout(layout)
-
-    hooks = Hooks(node, load_product("screwdriver"), run_arm, group, auto_repair=True, lift_m=0.02)
+    hooks = RepairStep(node, load_product("screwdriver"), run_arm, group, auto_repair=True, lift_m=0.02)
     outcome = apply_repair(hooks, load_product("screwdriver"), 0, repaired, lift_m=0.02)
     assert outcome.success, outcome.summary()
     twin_log = (tmp_path / "cell" / "logs" / "cell_twin.log").read_text()
     assert "hands [3] moved under the held product" in twin_log, twin_log[-3000:]
+    assert "published the adopted layout" in (tmp_path / "cell" / "logs" / "planner.log").read_text()
     # held by all three again, support intact (the twin's own judgement)
     time.sleep(1.0)
     import json as _json

@@ -80,6 +80,18 @@ def decide(success: bool, current: dict, repaired: Optional[dict], moved_hands, 
     return "apply", reason
 
 
+def layout_to_msg(layout: dict, product: str) -> FixtureLayout:
+    from fixture_msgs.msg import BalloonHand
+
+    msg = FixtureLayout(product=product)
+    msg.header.frame_id = "object"
+    for h in layout["hands"]:
+        hand = BalloonHand(id=int(h["id"]), model=str(h["model"]))
+        hand.position.x, hand.position.y, hand.position.z = (float(v) for v in h["position"])
+        msg.hands.append(hand)
+    return msg
+
+
 def msg_to_layout(msg: FixtureLayout) -> dict:
     return {"product": msg.product,
             "hands": [{"id": int(h.id), "model": h.model,
@@ -98,6 +110,8 @@ class RepairStep:
         self.apply = ActionClient(node, ApplyLayout, topics.FIXTURE_APPLY_LAYOUT, callback_group=callback_group)
         self.grip = ActionClient(node, Grip, topics.FIXTURE_GRIP, callback_group=callback_group)
         self._layout_msg: Optional[FixtureLayout] = None
+        from cell_description.qos import reliable
+        self.adopt_pub = node.create_publisher(FixtureLayout, topics.PLANNER_ADOPT_LAYOUT, reliable(10))
         self._cond = threading.Condition()
         node.create_subscription(FixtureLayout, topics.FIXTURE_LAYOUT, self._on_layout, LATCHED,
                                  callback_group=callback_group)
@@ -169,16 +183,21 @@ class RepairStep:
             raise RuntimeError(f"fixture release refused: {result.message}")
 
     def publish_layout(self, layout: dict) -> None:
-        """The repaired layout must be the cell's (``fixture/layout``, the planner's: the operator
-        station, or the twin, moves the hands it names): wait until it is."""
+        """Make the repaired layout the cell's: sent to the planner (``planner/adopt_layout``),
+        which publishes it on ``fixture/layout`` (the operator station, or the twin, moves the
+        hands it names); wait until it is there (sent again each second)."""
         deadline = time.monotonic() + 15.0
+        msg, next_send = layout_to_msg(layout, self.product.name), 0.0
         with self._cond:
             while self._layout_msg is None or needs_change(msg_to_layout(self._layout_msg), layout):
-                left = deadline - time.monotonic()
-                if left <= 0:
+                now = time.monotonic()
+                if now >= deadline:
                     raise RuntimeError("the planner did not publish the repaired layout on fixture/layout "
-                                       "within 15 s")
-                self._cond.wait(min(left, 0.5))
+                                       "within 15 s (planner/adopt_layout)")
+                if now >= next_send:
+                    self.adopt_pub.publish(msg)
+                    next_send = now + 1.0
+                self._cond.wait(min(deadline - now, 0.5))
 
     def fixture_apply(self, layout: dict) -> None:
         with self._cond:

@@ -57,6 +57,9 @@ PLANNER_PLAN = "planner/plan"
 PLANNER_GET_LAYOUT = "planner/get_layout"
 #: fixture_msgs/action/RepairLayout
 PLANNER_REPAIR = "planner/repair"
+#: fixture_msgs/msg/FixtureLayout: a layout the cell adopted (a repair the sequencer applies);
+#: the planner publishes it on fixture/layout as the layout in force (it stays that topic's one publisher)
+PLANNER_ADOPT_LAYOUT = "planner/adopt_layout"
 
 # ---------------------------------------------------------------- the sequencer and the twin
 #: fixture_msgs/msg/TrialMarker: trial boundaries

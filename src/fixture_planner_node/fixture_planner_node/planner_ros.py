@@ -44,7 +44,7 @@ from typing import Any, Dict, Optional
 from cell_common.params import declare_parameters, one_line, param
 from cell_common.stop_signals import stop_requested
 from cell_description import topics
-from cell_description.qos import LATCHED
+from cell_description.qos import LATCHED, reliable
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -118,6 +118,9 @@ class PlannerNode(Node):
         from .repair_ros import RepairActionServer  # planner/repair (issue #17): its own module
 
         self.repair = RepairActionServer(self, self._evaluators, self._param, self._stopping, group)
+        # a repair the cell applied (the sequencer's auto_repair): the layout in force from then on
+        self.create_subscription(FixtureLayout, topics.PLANNER_ADOPT_LAYOUT, self._on_adopt, reliable(10),
+                                 callback_group=group)
         p = {n: self.get_parameter(n).value for n in ("product", "seed", "seeds", "iterations", "init", "weights",
                                                         "method", "time_budget_s", "output_dir", "plan_on_start", "layout_file", "config_file")}
         self.get_logger().info("planner parameters: " + ", ".join(f"{k}={v!r}" for k, v in p.items()))
@@ -164,6 +167,29 @@ class PlannerNode(Node):
     def _publish(self, layout: Dict[str, Any]) -> None:
         self._latest = layout
         self.pub.publish(layout_to_msg(layout, self._param("frame_id"), self.get_clock().now().to_msg()))
+
+    def _on_adopt(self, msg: FixtureLayout) -> None:
+        """Publish a layout the cell adopted (``planner/adopt_layout``: a repair being applied) on
+        ``fixture/layout``; one for another product, or with bad hands, is logged and dropped."""
+        from .conversions import msg_to_layout
+        from .layout_io import layout_from_dict
+
+        try:
+            data = msg_to_layout(msg)
+            name = data.get("product") or self._evaluator.product.name
+            if not self._evaluator.product.refers_to(str(name)) and str(name) != self._evaluator.product.name:
+                raise FixturePlannerError(f"product: the layout is for {name!r}, the node's product is "
+                                          f"{self._evaluator.product.name!r}")
+            lay = layout_from_dict(data, topics.PLANNER_ADOPT_LAYOUT)
+            data["hands"] = lay.to_dict()["hands"]
+        except (FixturePlannerError, ValueError, KeyError) as exc:
+            self.get_logger().error(f"{topics.PLANNER_ADOPT_LAYOUT}: layout dropped: {one_line(exc)}")
+            return
+        data["product"] = self._evaluator.product.name
+        data["adopted"] = True
+        self._publish(data)
+        self.get_logger().info(f"published the adopted layout: " + ", ".join(
+            f"hand {h['id']} {h['model']} at {[round(1000 * v, 1) for v in h['position']]} mm" for h in data["hands"]))
 
     def _publish_file(self, path: str) -> None:
         """Publish ``layout_file`` at start; a file that does not parse or does not fit the product
