@@ -131,6 +131,8 @@ def metrics(summary: dict) -> dict:
     stops = [s["message"] for s in summary["statuses"] if ": stopped: " in s["message"]]
     moved = sorted({int(h) for msg in repairs for grp in re.findall(r"hands \[([\d, ]*)\] move", msg)
                     for h in grp.split(",") if h.strip()})
+    models = sorted({int(h) for msg in repairs for grp in re.findall(r"hands \[([\d, ]*)\] change model", msg)
+                     for h in grp.split(",") if h.strip()})
     times = [float(x) for msg in repairs for x in re.findall(r"repair applied in ([\d.]+) s", msg)]
     try:
         windows = directional_windows(Path(summary["bag"]))
@@ -144,7 +146,7 @@ def metrics(summary: dict) -> dict:
             finals[s["stage"]] = s
     return {"mass_err_pct": max(mass_err, key=abs) if mass_err else None,
             "cog_err_mm": max(cog_err) if cog_err else None, "refused": refused,
-            "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved,
+            "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved, "models_changed": models,
             "repair_s": sum(times) if times else None, "losses_outside": len(outside),
             "losses_outside_stages": sorted({e["stage"] for e in outside}),
             "failed_trials": sum(s["failed"] for s in finals.values()),
@@ -177,6 +179,12 @@ def _fmt(v, spec=".1f"):
     return str(v)
 
 
+def _hands(r: dict) -> str:
+    parts = [f"moved {r['hands_moved']}"] if r.get("hands_moved") else []
+    parts += [f"model {r['models_changed']}"] if r.get("models_changed") else []
+    return ", ".join(parts) or "-"
+
+
 def table(rows: list, partial: bool, load: str) -> str:
     lines = [("Partial campaign: " if partial else "Campaign: ") + f"{len(rows)} runs; load at start: {load}", "",
              "| product | scenario | loop | mass err | CoG err [mm] | repair | hands moved | repair [s] | "
@@ -190,7 +198,7 @@ def table(rows: list, partial: bool, load: str) -> str:
         me = "n/a" if r["mass_err_pct"] is None else f"{r['mass_err_pct']:+.1f} %"
         lines.append(f"| {r['product']} | {r['scenario']} | {r['mode']} | {me} | {_fmt(r['cog_err_mm'])} | "
                      f"{'yes' if r['repaired'] else ('stopped' if r['stopped'] else 'no')} | "
-                     f"{r['hands_moved'] or '-'} | {_fmt(r['repair_s'])} | {r['losses_outside']}"
+                     f"{_hands(r)} | {_fmt(r['repair_s'])} | {r['losses_outside']}"
                      f"{' (stages ' + str(r['losses_outside_stages']) + ')' if r['losses_outside'] else ''} | "
                      f"{r['failed_trials']} | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
     return "\n".join(lines) + "\n"

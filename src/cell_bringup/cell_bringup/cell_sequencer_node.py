@@ -234,10 +234,10 @@ class CellSequencerNode(Node):
         """The repair's measured input for ``stage`` (``{"stages": {...}, "weak_hands": [...]}``),
         from the identification at this stage's start (weighed here, before the repair check; the
         stage's runner then does not weigh again). Every accepted estimate so far is in it; a
-        refused one leaves its stage out. Weak hands: none yet (the sequencer does not follow the
-        fixture's vacuum faults; cell-identify finds them in a bag). Raises on ``implausible_mass``."""
+        refused one leaves its stage out. Weak hands: those that lost vacuum outside the directional
+        tests so far (``RepairStep.weak_hands``, from fixture/fault). Raises on ``implausible_mass``."""
         self._weigh(stage)
-        return repair_input(self.weigher.estimates.values(), ())
+        return repair_input(self.weigher.estimates.values(), self.repair_step.weak_hands())
 
     def _repair_at_start(self, stage: int, n_trials: int) -> bool:
         """Re-check the layout with what the cell measured; True: the stage goes on (the layout

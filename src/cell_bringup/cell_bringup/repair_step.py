@@ -46,6 +46,9 @@ class RepairDecision:
 
     def message(self) -> str:
         moved = f"hands {self.moved_hands} move" if self.moved_hands else "no hand moves"
+        models = (self.layout or {}).get("changed_models") or []
+        if models:
+            moved += f", hands {sorted(int(h) for h in models)} change model"
         if self.action == "none":
             return f"stage {self.stage}: the layout holds ({self.reason})"
         if self.action == "repaired":

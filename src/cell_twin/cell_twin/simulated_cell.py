@@ -157,6 +157,7 @@ class SimulatedCell:
         self._layout: Optional[dict] = None
         self._pending_layout: Optional[dict] = None   # a reconfiguration waiting for the lift
         self._handed_over = False                     # the Hand-E holds the product, valves vented
+        self._first_models: Optional[dict] = None     # hand id -> model of the first layout
         self._q: Optional[np.ndarray] = None
         self._q_lock = threading.Lock()
         self._commands: "queue.Queue[tuple[Callable[[], Any], queue.Queue]]" = queue.Queue()
@@ -258,8 +259,17 @@ class SimulatedCell:
         return f"hands {moved} moved under the held product (stage {self.stage})"
 
     def _hands_for(self, layout: dict):
-        """The twin's hands of ``layout``: the scenario's weaker seals, the valves as they are."""
-        hands = weaken_hands(hands_from_layout(layout, self.twin_config), self.scenario)
+        """The twin's hands of ``layout``: the scenario's weaker seals, the valves as they are. A
+        weak seal belongs to the balloon the first layout put on that hand: a repair that swaps the
+        hand's model fits a new balloon, which seals as its model says."""
+        if self._first_models is None:
+            self._first_models = {int(h["id"]): str(h["model"]) for h in layout["hands"]}
+        scenario = self.scenario
+        if scenario is not None and scenario.hands:
+            now = {int(h["id"]): str(h["model"]) for h in layout["hands"]}
+            scenario = replace(scenario, hands={k: v for k, v in scenario.hands.items()
+                                                if k not in now or now[k] == self._first_models.get(k)})
+        hands = weaken_hands(hands_from_layout(layout, self.twin_config), scenario)
         valves = self.fixture.snapshot().hands
         return [replace(h, vacuum_on=valves[h.id].valve == _VACUUM) if h.id in valves else h
                 for h in hands]
