@@ -6,7 +6,7 @@ protocol of the simulated cell, and what each run showed.
         [--timeout-s 900] [--list]
 
 Per built-in product, 12 scenarios (``SCENARIOS``): CoG offsets of 5 to 25 mm in different
-directions at every stage, every stage's mass +40 % and -40 %, one hand at 30 % of its suction,
+directions at every stage, every stage's mass +40 % and -40 %, one hand at 10 % of its suction,
 a component 40 % heavier than stated, and two combinations. Each is a scenario file
 (cell_twin.scenario: the twin's truth only) written under OUT/scenarios/. One layout per product
 is planned once with the quick budget (OUT/layouts/, reused when present) so open and closed loop
@@ -57,8 +57,8 @@ SCENARIOS = {
     "mass-40": ("every stage -40 % mass", {"mass_scale": 0.6}, None, None),
     "mass+40_cog_y-15": ("+40 % mass and CoG 15 mm -y", {"mass_scale": 1.4, **_cog(0, -15)}, None, None),
     "component+40": ("the second removed component +40 %", None, {"index": 1, "mass_scale": 1.4}, None),
-    "weak_hand": (f"hand {WEAK_HAND} at 30 % of its suction", None, None,
-                  {WEAK_HAND: {"force_factor": 0.3, "torque_factor": 0.3}}),
+    "weak_hand": (f"hand {WEAK_HAND} at 10 % of its suction", None, None,
+                  {WEAK_HAND: {"force_factor": 0.1, "torque_factor": 0.1}}),
 }
 
 
