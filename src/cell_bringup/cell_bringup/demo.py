@@ -543,6 +543,9 @@ def _run(argv=None) -> int:
                 raise RuntimeError(f"{dead[0].name} died; see {dead[0].log_path}")
             log(f"stage {stage} ({product.stages[stage].name})")
             statuses.append(client.run_stage(product.name, stage, args.stage_timeout_s))
+        # the recorder stops spinning at once on its signal: give it the last stage's messages
+        # (its final status, its payload estimate) first; at load 17 they were lost without this
+        time.sleep(2.0)
         cell.stop("recorder")  # closes the bag
     finally:
         support_log = client.support_log if client else []
