@@ -7,7 +7,8 @@ protocol of the simulated cell, and what each run showed.
 
 Per built-in product, 12 scenarios (``SCENARIOS``): CoG offsets of 5 to 25 mm in different
 directions at every stage, every stage's mass +40 % and -40 %, one hand at 10 % of its suction,
-a component 40 % heavier than stated, and two combinations. Each is a scenario file
+a component 40 % heavier than stated, and two combinations (``HARD`` adds two harder ones, run
+by name: 2.5 times the mass with 25 mm, and the weak hand with 25 mm). Each is a scenario file
 (cell_twin.scenario: the twin's truth only) written under OUT/scenarios/. One layout per product
 is planned once with the quick budget (OUT/layouts/, reused when present) so open and closed loop
 run the same layout. Each run is ``python -m cell_bringup.demo --quick --layout L --scenario S``
@@ -60,13 +61,20 @@ SCENARIOS = {
     "weak_hand": (f"hand {WEAK_HAND} at 10 % of its suction", None, None,
                   {WEAK_HAND: {"force_factor": 0.1, "torque_factor": 0.1}}),
 }
+#: harder than the issue's ranges, for when the open loop never fails (run them by name)
+HARD = {
+    "hard_mass+150_cog_x+25": ("every stage 2.5 x its mass, CoG 25 mm +x", {"mass_scale": 2.5, **_cog(25, 0)},
+                               None, None),
+    "hard_weak_hand_cog_y+25": (f"hand {WEAK_HAND} at 10 % of its suction and CoG 25 mm +y", _cog(0, 25), None,
+                                {WEAK_HAND: {"force_factor": 0.1, "torque_factor": 0.1}}),
+}
 
 
 def scenario_file(product, name: str, folder: Path) -> Path:
     """Write scenario ``name`` for the loaded ``product`` (cell_description Product) under ``folder``."""
     from cell_description.vocabulary import COMPONENT_REMOVAL
 
-    what, stage_ov, comp_ov, hands = SCENARIOS[name]
+    what, stage_ov, comp_ov, hands = {**SCENARIOS, **HARD}[name]
     data = {"format_version": 1, "name": f"{product.name}_{name}", "product": product.name, "description": what}
     if stage_ov:
         mass_ok = [st for i, st in enumerate(product.stages)]
@@ -214,18 +222,18 @@ def main(argv=None) -> int:
     parser.add_argument("--list", action="store_true", help="print the scenarios and exit")
     args = parser.parse_args(argv)
     if args.list:
-        for name, (what, *_rest) in SCENARIOS.items():
-            print(f"{name:18s} {what}")
+        for name, (what, *_rest) in {**SCENARIOS, **HARD}.items():
+            print(f"{name:24s} {what}{'  (harder than the issue asks)' if name in HARD else ''}")
         return 0
     from cell_description.products import load_product
 
     products = [p for p in args.products.split(",") if p]
     names = [n for n in args.scenarios.split(",") if n]
     modes = [m for m in args.modes.split(",") if m]
-    bad = [n for n in names if n not in SCENARIOS] + [m for m in modes if m not in ("open", "closed")]
+    bad = [n for n in names if n not in SCENARIOS and n not in HARD] + [m for m in modes if m not in ("open", "closed")]
     if bad:
         parser.error(f"unknown scenarios or modes: {bad} (scenarios: {list(SCENARIOS)}; modes: open, closed)")
-    partial = set(products) != set(PRODUCTS) or set(names) != set(SCENARIOS) or set(modes) != {"open", "closed"}
+    partial = set(products) != set(PRODUCTS) or not set(SCENARIOS) <= set(names) or set(modes) != {"open", "closed"}
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     (args.out / "scenarios").mkdir(parents=True, exist_ok=True)
     rows = []
