@@ -152,7 +152,14 @@ def metrics(summary: dict) -> dict:
     for s in summary["statuses"]:
         if s["state"] in ("done", "failed"):
             finals[s["stage"]] = s
-    return {"mass_err_pct": max(mass_err, key=abs) if mass_err else None,
+    # failed operations whose cause is the product's hold (a seal lost outside the directional
+    # tests), apart from the cell's own timing faults on a busy machine (ft_timeout, bus_error ...)
+    from cell_description.vocabulary import DIRECTIONAL_TESTS
+    directional = {t.name for t in DIRECTIONAL_TESTS}
+    seal = [s["message"] for s in summary["statuses"]
+            if re.match(r"(\S+) #\d+: failed: .*vacuum_lost", s["message"])
+            and s["message"].split(" #")[0] not in directional]
+    return {"failed_seal": len(seal),"mass_err_pct": max(mass_err, key=abs) if mass_err else None,
             "cog_err_mm": max(cog_err) if cog_err else None, "refused": refused,
             "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved, "models_changed": models,
             "repair_s": sum(times) if times else None, "losses_outside": len(outside),
@@ -196,7 +203,7 @@ def _hands(r: dict) -> str:
 def table(rows: list, partial: bool, load: str) -> str:
     lines = [("Partial campaign: " if partial else "Campaign: ") + f"{len(rows)} runs; load at start: {load}", "",
              "| product | scenario | loop | mass err | CoG err [mm] | repair | hands moved | repair [s] | "
-             "losses outside directional | failed trials | stages failed | run [s] |",
+             "losses outside directional | failed trials (seal lost) | stages failed | run [s] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.get("rc") != 0:
@@ -208,7 +215,7 @@ def table(rows: list, partial: bool, load: str) -> str:
                      f"{'yes' if r['repaired'] else ('stopped' if r['stopped'] else 'no')} | "
                      f"{_hands(r)} | {_fmt(r['repair_s'])} | {r['losses_outside']}"
                      f"{' (stages ' + str(r['losses_outside_stages']) + ')' if r['losses_outside'] else ''} | "
-                     f"{r['failed_trials']} | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
+                     f"{r['failed_trials']} ({r.get('failed_seal', 0)}) | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -220,7 +227,21 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "closed_loop")
     parser.add_argument("--timeout-s", type=float, default=900.0)
     parser.add_argument("--list", action="store_true", help="print the scenarios and exit")
+    parser.add_argument("--tabulate", nargs="+", type=Path, metavar="OUT",
+                        help="no runs: the table again from these campaigns' closed_loop.json and run summaries")
     args = parser.parse_args(argv)
+    if args.tabulate:
+        rows, load = [], []
+        for out in args.tabulate:
+            for row in json.loads((out / "closed_loop.json").read_text()):
+                summary = out / "runs" / f"{row['product']}_{row['scenario'].split('_', 1)[1]}_{row['mode']}" / "summary.json"
+                if row.get("rc") == 0 and summary.exists():
+                    row.update(metrics(json.loads(summary.read_text())))
+                rows.append(row)
+            first = (out / "closed_loop.md").read_text().splitlines()[0]
+            load.append(first.split("load at start: ", 1)[-1])
+        print(table(rows, True, "; ".join(load)))
+        return 0
     if args.list:
         for name, (what, *_rest) in {**SCENARIOS, **HARD}.items():
             print(f"{name:24s} {what}{'  (harder than the issue asks)' if name in HARD else ''}")

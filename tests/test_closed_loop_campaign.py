@@ -44,6 +44,10 @@ def test_a_runs_figures_from_its_summary(tmp_path):
         "statuses": [
             {"stage": 0, "state": "running", "done": 0, "total": 5, "failed": 0,
              "message": "stage 0: repaired (hands [3] move, hands [2] change model; stage 0 tips); repair applied in 21.5 s (hold 2.0 s)"},
+            {"stage": 0, "state": "running", "done": 1, "total": 5, "failed": 1,
+             "message": "tightening #0: failed: fixture_fault: vacuum_lost (hand 2): hand 2 lost vacuum"},
+            {"stage": 0, "state": "running", "done": 2, "total": 5, "failed": 1,
+             "message": "x-p #0: failed: fixture_fault: vacuum_lost (hand 1): ..."},
             {"stage": 0, "state": "done", "done": 5, "total": 5, "failed": 1, "message": "stage 0 finished"},
             {"stage": 1, "state": "failed", "done": 0, "total": 2, "failed": 0,
              "message": "stage 1: stopped: no feasible repair: x (no hand moves)"}],
@@ -54,6 +58,7 @@ def test_a_runs_figures_from_its_summary(tmp_path):
     assert m["refused"] == 1 and m["repaired"] and m["stopped"] == 1
     assert m["hands_moved"] == [3] and m["models_changed"] == [2] and m["repair_s"] == pytest.approx(21.5)
     assert m["losses_outside"] == 2 and m["failed_trials"] == 1 and m["stages_failed"] == [1]
+    assert m["failed_seal"] == 1                       # the tightening's, not the directional test's
     text = closed_loop.table([{"product": "p", "scenario": "s", "mode": "closed", "rc": 0, "wall_s": 60.0, **m}],
                              partial=True, load="load average: 1.0")
     assert text.startswith("Partial campaign: 1 runs") and "| p | s | closed | +1.0 % | 5.0 | yes | moved [3], model [2] | 21.5 |" in text
