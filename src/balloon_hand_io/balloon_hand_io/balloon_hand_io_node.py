@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import traceback
 from dataclasses import dataclass
 from typing import Optional
 
@@ -193,6 +194,9 @@ class BalloonHandIoNode(Node):
             ok, message = self.fixture.reset_faults()
         except BalloonHandIoError as exc:
             ok, message = False, f"reset failed: {exc}"
+        except Exception as exc:  # noqa: BLE001 - a bug answers the request; it must not end the node
+            self.get_logger().error(f"reset_faults: unexpected error\n{traceback.format_exc()}")
+            ok, message = False, f"reset failed: internal error: {type(exc).__name__}: {exc}"
         response.success, response.message = ok, message
         if ok:
             self.get_logger().info(f"reset_faults: {message}")

@@ -422,6 +422,12 @@ class HeightModule(Device):
     def _enable_operation(self) -> None:
         try:
             self.node.state = "OPERATION ENABLED"           # canopen's CiA 402 state machine
+        # its controlword goes by SDO: an unanswered one is the fixture's SdoTimeoutError like any
+        # other (unmapped, it escaped reset_faults and ended the node's spin)
+        except SdoAbortedError as exc:
+            raise SdoAbortError(self.node_id, 0x6040, 0, exc.code, str(exc)) from None
+        except SdoCommunicationError as exc:
+            raise SdoTimeoutError(self.node_id, 0x6040, 0, str(exc)) from None
         except (RuntimeError, ValueError) as exc:
             status = self._require_no_fault("enabling")
             raise BalloonHandIoError(f"hand {self.hand_id} (node {self.node_id}): cannot enable "

@@ -7,7 +7,7 @@ import pytest
 
 from balloon_hand_io.canopen_devices import HEIGHT_MODULE_EDS, VACUUM_IO_EDS, Valve, state_of
 from balloon_hand_io.config import FixtureConfig
-from balloon_hand_io.errors import DriveFaultError, HeightLimitError, SdoAbortError
+from balloon_hand_io.errors import DriveFaultError, HeightLimitError, SdoAbortError, SdoTimeoutError
 
 from balloon_hand_io.fixture import Fixture
 from balloon_hand_io.sim.virtual_fixture import VirtualFixture
@@ -120,6 +120,23 @@ def test_quick_stop_and_recover(rig):
     assert hand.drive_state == "QUICK STOP ACTIVE" and not hand.moving and 0.0 < hand.height_m < 0.08
     m.recover()
     assert m.status().enabled and m.in_position()             # holds where it stopped
+
+
+def test_enabling_a_drive_that_stops_answering_raises_the_fixtures_sdo_timeout(rig):
+    """canopen's CiA 402 state machine writes the controlword by SDO; an unanswered write is a
+    named SdoTimeoutError (what reset_faults reports), not canopen's own exception."""
+    m = rig.fixture.modules[2]
+    m.quick_stop()
+    time.sleep(0.15)
+    rig.sim.bus_gone()
+    try:
+        with pytest.raises(SdoTimeoutError, match="0x6040"):
+            m.enable(allow_homing=False)
+    finally:
+        rig.sim.bus_restore()
+    time.sleep(0.3)
+    m.recover()
+    assert m.status().enabled
 
 
 def test_valves_set_only_the_given_hands_and_invalid_bits_are_refused(rig):
