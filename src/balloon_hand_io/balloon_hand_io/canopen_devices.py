@@ -428,6 +428,9 @@ class HeightModule(Device):
             raise SdoAbortError(self.node_id, 0x6040, 0, exc.code, str(exc)) from None
         except SdoCommunicationError as exc:
             raise SdoTimeoutError(self.node_id, 0x6040, 0, str(exc)) from None
+        except (can.CanError, OSError) as exc:
+            self._notify_bus_error(exc)
+            raise CanBusError(f"node {self.node_id}: sending the controlword failed: {exc}") from None
         except (RuntimeError, ValueError) as exc:
             status = self._require_no_fault("enabling")
             raise BalloonHandIoError(f"hand {self.hand_id} (node {self.node_id}): cannot enable "
