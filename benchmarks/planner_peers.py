@@ -24,7 +24,10 @@ not reached N at T runs on to ``--evals-cap`` x T at most (default 1: N not reac
 Figures per product x method x seed: best all-stage-feasible J, unique all-stage-feasible layouts
 (canonical hand order, ``CandidateSpace.keys``), evaluations, and the time to reach J* (the best J
 of any run of that product; ``--jstar-factor K`` also runs the best peer and the planner for K x T
-to estimate J*). Markdown tables on stdout, everything (traces included) with ``--json OUT``.
+to estimate J*). Markdown tables on stdout, everything (traces, thinned logs) with ``--json OUT``,
+rewritten after every run (``"partial": true`` until the end). ``--tables-from A.json B.json``
+prints the tables of earlier files, merged; ``--reuse-peers OLD.json`` re-cuts earlier peer runs at
+a new (shorter) T and N and runs only the planner rows again (after a change to the planner).
 
 Products: built-in names, product folders, or ``ring`` (a ring with a block in three stages,
 written by ``cell_description.products.testing.write_ring_product`` into ``--out-dir``).
@@ -33,6 +36,7 @@ Usage:
     .venv/bin/python benchmarks/planner_peers.py [--products screwdriver shaver ring] [--seeds 0 1 2]
         [--methods planner,planner-paper,random,cma,optuna-tpe,optuna-gp,botorch] [--time-budget S]
         [--equal-evals N] [--clock wall|cpu] [--jobs 1] [--jstar-factor K] [--json out.json] [--smoke]
+        [--reuse-peers OLD.json] | --tables-from A.json [B.json ...]
 """
 from __future__ import annotations
 
@@ -101,6 +105,10 @@ def _fmt(x, f="{:.5f}"):
     return "--" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f.format(x)
 
 
+def _int(x):
+    return "n/a" if x is None else str(x)
+
+
 def time_to(trace: List[list], target: float, tol: float) -> Optional[float]:
     """First trace time whose best J is within ``tol`` of ``target`` (None: never)."""
     for t, _, b in trace:
@@ -133,8 +141,16 @@ def main() -> int:
     ap.add_argument("--reuse-peers", default=None, metavar="JSON",
                     help="take the peer runs from an earlier --json of this script (same clock), cut again at "
                          "this run's T and N where T is within their budget; run only the rest")
+    ap.add_argument("--tables-from", nargs="+", default=None, metavar="JSON",
+                    help="run nothing: print the tables of earlier --json files (merged, a later file's run "
+                         "replacing an earlier one; partial files too)")
+    ap.add_argument("--cut-at", type=float, default=None, metavar="S",
+                    help="with --tables-from: every run cut at S seconds (the planner by its anytime trace: best "
+                         "J only), for products whose peers ran shorter than the planner")
     ap.add_argument("--smoke", action="store_true", help="tiny planner search, 3 s per peer (seconds in all)")
     args = ap.parse_args()
+    if args.tables_from:
+        return tables_from(args)
     methods = [m for a in args.methods for m in a.split(",") if m]
     unknown = [m for m in methods if m not in PEERS + PLANNERS]
     if unknown:
@@ -167,19 +183,35 @@ def main() -> int:
         ev_txt = "" if not e or r["method"] in PLANNERS else (
             f"; at N={r['n_target']}: J {_fmt(e['best_J'])}, {e['unique_feasible']} feasible"
             f"{'' if e['reached'] else ' (N not reached: ' + str(e['evaluations']) + ')'}")
-        print(f"  {r['method']:14s} {r['product']:12s} seed {r['seed']} [{r['mode']}{', re-cut' if 'reused_from_budget_s' in r else ''}]: best J {_fmt(t['best_J'])}, "
+        mode = r["mode"] + (", re-cut" if "reused_from_budget_s" in r else "")
+        print(f"  {r['method']:14s} {r['product']:12s} seed {r['seed']} [{mode}]: best J {_fmt(t['best_J'])}, "
               f"{t['unique_feasible']} unique feasible, {t['evaluations']} evaluations, {t['elapsed_s']:.1f} s"
               f"{ev_txt}", flush=True)
 
     results: List[Dict[str, Any]] = []
+    T, N = {}, {}
+
+    def save(partial=True, summary=None):
+        if args.json:
+            write_json(Path(args.json), {
+                "partial": partial, "commit": commit, "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                "clock": args.clock, "jobs": args.jobs, "load_start": load0, "load_now": os.getloadavg(),
+                "cpus": os.cpu_count(), "plan_keywords": sorted(kw), "products": args.products, "seeds": args.seeds,
+                "methods": methods, "T_s": T, "N": N, "summary": summary, "runs": results})
+
+    def note_save(r):
+        note(r)
+        results.append(r)
+        save()
+
     # 1. the planner's own runs: they give T and N
     first = ["planner"] if ("planner" in methods or args.time_budget is None) else []
-    results += run_all([base("planner", p, s, "time", args.time_budget) for p in args.products for s in args.seeds
-                        for m in first], args.jobs, note)
-    T, N = {}, {}
+    run_all([base("planner", p, s, "time", args.time_budget) for p in args.products for s in args.seeds
+             for m in first], args.jobs, note_save)
     for p in args.products:
         rs = [r for r in results if r["product"] == p and r["method"] == "planner" and "time" in r]
-        T[p] = args.time_budget if args.time_budget is not None else float(np.median([r["time"]["elapsed_s"] for r in rs]))
+        own_t = [r["time"]["elapsed_s"] for r in rs]
+        T[p] = args.time_budget if args.time_budget is not None else float(np.median(own_t))
         if args.equal_evals is not None:
             N[p] = args.equal_evals
         else:
@@ -201,13 +233,11 @@ def main() -> int:
                     continue
                 prev_run = old.get((m, p, s))
                 if prev_run is not None and prev_run["budget_s"] >= T[p] - 1e-6:
-                    r = recut(prev_run, T[p], N[p])
-                    note(r)
-                    results.append(r)
+                    note_save(recut(prev_run, T[p], N[p]))
                     continue
                 cap = T[p] * args.evals_cap if m in PEERS else None
                 second.append(base(m, p, s, "time", T[p], N[p] if m in PEERS else 0, cap))
-    results += run_all(second, args.jobs, note)
+    run_all(second, args.jobs, note_save)
     if "planner-paper" in methods and not paper_distinct:
         for r in [r for r in results if r["method"] == "planner" and r["mode"] == "time"]:
             results.append(dict(r, method="planner-paper", note="plan() has no method=: the same run as planner"))
@@ -219,17 +249,71 @@ def main() -> int:
             for m in ["planner"] + ([peer] if peer else []):
                 for s in args.seeds:
                     long_jobs.append(base(m, p, s, "long", T[p] * args.jstar_factor, 0, None))
-        results += run_all(long_jobs, args.jobs, note)
+        run_all(long_jobs, args.jobs, note_save)
     load1 = os.getloadavg()
     report = summarise(results, args, T, N, methods)
     print(f"\n# load at the end {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
-    if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        with open(args.json, "w") as f:
-            json.dump({"commit": commit, "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "clock": args.clock,
-                       "jobs": args.jobs, "load_start": load0, "load_end": load1, "cpus": os.cpu_count(),
-                       "plan_keywords": sorted(kw), "T_s": T, "N": N, "summary": report, "runs": results},
-                      f, indent=1)
+    save(partial=False, summary=report)
+    return 0
+
+
+def write_json(path: Path, data: Dict[str, Any]) -> None:
+    """Write atomically (the file is rewritten after every run: an interrupted benchmark leaves its runs)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1))
+    os.replace(tmp, path)
+
+
+def tables_from(args) -> int:
+    """``--tables-from``: the tables of earlier JSON files, merged (their products, seeds, runs)."""
+    runs, T, N, products, seeds, clocks, partial = [], {}, {}, [], set(), set(), False
+    for f in args.tables_from:
+        d = json.loads(Path(f).read_text())
+        runs += d["runs"]
+        T.update(d["T_s"])
+        N.update(d["N"])
+        clocks.add(d["clock"])
+        partial |= bool(d.get("partial", False))
+        products += [p for p in d.get("products", d["T_s"]) if p not in products]
+        seeds |= {r["seed"] for r in d["runs"]}
+    # T and N as a full run sets them: from the planner's own default runs (a file interrupted
+    # during the planner's runs has not written them yet)
+    for p in products:
+        own = [r for r in runs if r["product"] == p and r["method"] == "planner" and r.get("mode") == "time"
+               and r.get("budget_s") is None and "time" in r]
+        if own:
+            T[p] = float(np.median([r["time"]["elapsed_s"] for r in own]))
+            N[p] = int(np.median([r["time"]["evaluations"] for r in own]))
+    products = [p for p in products if p in T]
+    if args.cut_at is not None:
+        for r in runs:
+            if r["method"] in PLANNERS and "trace" in r and r["time"]["elapsed_s"] > args.cut_at:
+                tr = [e for e in r["trace"] if e[0] <= args.cut_at]
+                best = max((e[2] for e in tr if e[2] is not None), default=None)
+                r["time"] = {"elapsed_s": args.cut_at, "evaluations": None, "best_J": best,
+                             "unique_feasible": None, "reached": True}
+                r["evals"] = None
+                r["trace"] = tr + [[args.cut_at, None, best]]
+                r["cut_from_trace"] = True
+        T = {p: args.cut_at for p in T}
+    # peer runs with a longer budget than the product's T (taken from the last file, the one with the
+    # planner's runs) are cut again at T and N, as --reuse-peers does
+    by_key = {}
+    for r in runs:
+        if r["method"] in PEERS and "log" in r and r["budget_s"] > T.get(r["product"], math.inf) + 1e-6:
+            r = recut(r, T[r["product"]], N.get(r["product"], 0))
+        by_key[(r["method"], r["product"], r["seed"], r.get("mode"))] = r
+    runs = list(by_key.values())
+    short = sorted({(r["method"], r["product"]) for r in runs if r["method"] in PEERS and "time" in r
+                    and r["budget_s"] < T.get(r["product"], 0) - 1e-6})
+    if short:
+        print(f"# NOTE: runs with less than T: {short}")
+    present = {r["method"] for r in runs}
+    methods = [m for m in DEFAULT_METHODS + ["planner-random"] if m in present]
+    args.products, args.seeds, args.clock = products, sorted(seeds), "/".join(sorted(clocks))
+    print(f"# tables of {', '.join(args.tables_from)}{' (partial: an interrupted run)' if partial else ''}")
+    summarise(runs, args, T, N, methods)
     return 0
 
 
@@ -259,7 +343,8 @@ def summarise(results, args, T, N, methods) -> Dict[str, Any]:
             r["t_jstar_s"] = time_to(r["trace"], jstar, args.jstar_tol) if jstar is not None else None
     print(f"\n## Equal time T ({args.clock} clock, one thread per run)\n")
     print("Cells per seed " + " / ".join(map(str, seeds)) + ". t(J*): time to reach J*, '--' = not within T.\n")
-    print("| product | T [s] | method | best all-stage-feasible J | unique feasible layouts | evaluations | t(J*) [s] |")
+    print("| product | T [s] | method | best all-stage-feasible J | unique feasible layouts | evaluations "
+          "| t(J*) [s] |")
     print("|---|---|---|---|---|---|---|")
     for p in args.products:
         for m in methods:
@@ -271,9 +356,13 @@ def summarise(results, args, T, N, methods) -> Dict[str, Any]:
                 continue
             cell = lambda f: " / ".join(f(rs[s]) if s in rs else "--" for s in seeds)  # noqa: E731
             print(f"| {p} | {T[p]:.0f} | {m} | {cell(lambda r: _fmt(r['time']['best_J']))} | "
-                  f"{cell(lambda r: str(r['time']['unique_feasible']))} | "
-                  f"{cell(lambda r: str(r['time']['evaluations']))} | "
+                  f"{cell(lambda r: _int(r['time']['unique_feasible']))} | "
+                  f"{cell(lambda r: _int(r['time']['evaluations']))} | "
                   f"{cell(lambda r: _fmt(r['t_jstar_s'], '{:.1f}'))} |")
+    if getattr(args, "cut_at", None) is not None:
+        print(f"\n(--cut-at {args.cut_at:g}: no equal-evaluation table; the planner's rows are its best so far at "
+              f"{args.cut_at:g} s in a run that was not told this budget)")
+        return summary_time_to(ok, args, summary)
     print(f"\n## Equal evaluation count N (the planner's own count, DDPM phase included, unless --equal-evals)\n")
     print("| product | N | method | best J at N | unique feasible at N | time to N [s] |")
     print("|---|---|---|---|---|---|")
@@ -286,7 +375,13 @@ def summarise(results, args, T, N, methods) -> Dict[str, Any]:
             cell = lambda f: " / ".join(f(ev[s]) if s in ev else "--" for s in seeds)  # noqa: E731
             mark = lambda e: "" if e["reached"] else f" (reached {e['evaluations']})"  # noqa: E731
             print(f"| {p} | {N[p]} | {m} | {cell(lambda e: _fmt(e['best_J']) + mark(e))} | "
-                  f"{cell(lambda e: str(e['unique_feasible']))} | {cell(lambda e: _fmt(e['elapsed_s'], '{:.1f}'))} |")
+                  f"{cell(lambda e: _int(e['unique_feasible']))} | {cell(lambda e: _fmt(e['elapsed_s'], '{:.1f}'))} |")
+    return summary_time_to(ok, args, summary)
+
+
+def summary_time_to(ok, args, summary) -> Dict[str, Any]:
+    """The time-to-J* table (planner against the best peer, per seed)."""
+    seeds = args.seeds
     print("\n## Time to J*: the planner against the best peer\n")
     print("| product | J* | best peer | seed | planner t(J*) [s] | best peer t(J*) [s] | ratio planner / peer |")
     print("|---|---|---|---|---|---|---|")

@@ -301,7 +301,7 @@ def plan_keywords() -> set:
 
 
 def planner_run(ev, seed: int, clock: Clock, method: str, budget_s: Optional[float]) -> Dict[str, Any]:
-    """One ``plan()`` with its defaults: ``method`` ``"planner"`` (the default method),
+    """One ``plan()`` with its defaults: ``method`` ``"planner"`` (no ``method=``: whatever is the default),
     ``"planner-paper"`` (``method="paper"`` where ``plan()`` has it) or ``"planner-random"`` (structured-
     random initialisation). With ``budget_s`` the planner gets ``time_budget_s`` where it has it, and
     is stopped through ``should_stop`` on this clock in any case. The trace comes from the progress
@@ -312,8 +312,6 @@ def planner_run(ev, seed: int, clock: Clock, method: str, budget_s: Optional[flo
     args: Dict[str, Any] = {}
     if method == "planner-paper" and "method" in kw:
         args["method"] = "paper"
-    elif method == "planner" and "method" in kw:
-        args["method"] = "default"
     elif method == "planner-random":
         args["init"] = "random"
     if budget_s is not None and "time_budget_s" in kw:
@@ -401,6 +399,7 @@ def recut(run: Dict[str, Any], budget_s: float, n_target: int) -> Dict[str, Any]
     log = [tuple(math.nan if v is None else v for v in e) for e in run["log"]]
     out = dict(run, budget_s=float(budget_s), n_target=int(n_target), reused_from_budget_s=run["budget_s"])
     out["time"] = cut(log, t_max=budget_s)
-    out["evals"] = cut(log, n_max=n_target) if n_target else None
+    # the equal-evaluation cut within the new budget (--evals-cap 1)
+    out["evals"] = cut([e for e in log if e[0] <= budget_s + 1e-9], n_max=n_target) if n_target else None
     out["trace"] = improvements(log, budget_s)
     return out

@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+# a few CPU seconds of work, but two fresh worker processes that import torch: generous on a busy machine
+pytestmark = pytest.mark.timeout(1200)
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +19,7 @@ def smoke(tmp_path_factory):
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "planner_peers.py"), "--smoke", "--clock", "cpu",
                            "--products", "screwdriver", "--seeds", "0", "--methods", "planner,random",
                            "--json", str(out / "peers.json"), "--out-dir", str(out)],
-                          capture_output=True, text=True, timeout=240, cwd=REPO)
+                          capture_output=True, text=True, timeout=900, cwd=REPO)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     return json.loads((out / "peers.json").read_text()), proc.stdout
 
@@ -70,3 +72,15 @@ def test_jstar_is_the_best_of_all_runs(smoke):
     else:
         assert jstar is None
     assert not math.isnan(data["T_s"]["screwdriver"])
+
+
+def test_tables_from_the_json_alone(smoke, tmp_path):
+    data, _ = smoke
+    f = tmp_path / "peers.json"
+    f.write_text(json.dumps(data))
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "planner_peers.py"), "--tables-from", str(f)],
+                          capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    rows = [l for l in proc.stdout.splitlines() if l.startswith("| screwdriver | 3 |")]
+    assert [l.split(" | ")[2] for l in rows] == ["planner", "random"]
+    assert not data["partial"]
