@@ -8,6 +8,7 @@ starting after the evaluator is built. Methods (``benchmarks/planner_peers_metho
                      ``plan()`` has ``method=``);
 * ``planner-paper``  the paper's DDPM + BO (``method="paper"``); before ``plan()`` has ``method=``
                      it is the same call as ``planner``, and its rows are the planner's;
+* ``planner-evolve`` (not run by default) ``method="evolve"`` (batched CMA-ES + grid polish);
 * ``planner-random`` (not run by default) the planner with structured-random initialisation;
 * ``random``         vectorised structured-random search, 4096 layouts per batch;
 * ``cma``            CMA-ES (``cma``), one restart per hand-model combination, snapped to G_0;
@@ -16,10 +17,11 @@ starting after the evaluator is built. Methods (``benchmarks/planner_peers_metho
 
 Budgets. T (``--time-budget``, default: the median of the planner's own default run time over the
 seeds, measured first in this run) for every method; the planner runs its defaults when
-``--time-budget`` is not given, otherwise it gets ``time_budget_s=T`` (where ``plan()`` has it) and
-is stopped at T. Each peer run also records where it stood after N evaluations (``--equal-evals``,
-default the median of the planner's own evaluation count, DDPM phase included); a peer that has
-not reached N at T runs on to ``--evals-cap`` x T at most (default 1: N not reached is reported).
+``--time-budget`` is not given, otherwise it is stopped at T (``should_stop``) and, on the wall
+clock, also told ``time_budget_s=T`` (where ``plan()`` has it: a wall-clock budget). Each peer
+run also records where it stood after N evaluations (``--equal-evals``, default the median of the
+planner's own evaluation count, DDPM phase included); a peer that has not reached N at T runs on
+to ``--evals-cap`` x T at most (default 1: N not reached is reported).
 
 Figures per product x method x seed: best all-stage-feasible J, unique all-stage-feasible layouts
 (canonical hand order, ``CandidateSpace.keys``), evaluations, and the time to reach J* (the best J
@@ -310,7 +312,7 @@ def tables_from(args) -> int:
     if short:
         print(f"# NOTE: runs with less than T: {short}")
     present = {r["method"] for r in runs}
-    methods = [m for m in DEFAULT_METHODS + ["planner-random"] if m in present]
+    methods = [m for m in DEFAULT_METHODS + ["planner-evolve", "planner-random"] if m in present]
     args.products, args.seeds, args.clock = products, sorted(seeds), "/".join(sorted(clocks))
     print(f"# tables of {', '.join(args.tables_from)}{' (partial: an interrupted run)' if partial else ''}")
     summarise(runs, args, T, N, methods)

@@ -36,7 +36,7 @@ from typing import Any, Callable, Dict, List, Optional  # noqa: E402
 import numpy as np  # noqa: E402
 
 PEERS = ("random", "cma", "optuna-tpe", "optuna-gp", "botorch")
-PLANNERS = ("planner", "planner-paper", "planner-random")
+PLANNERS = ("planner", "planner-paper", "planner-evolve", "planner-random")
 
 
 class Clock:
@@ -312,9 +312,12 @@ def planner_run(ev, seed: int, clock: Clock, method: str, budget_s: Optional[flo
     args: Dict[str, Any] = {}
     if method == "planner-paper" and "method" in kw:
         args["method"] = "paper"
+    elif method == "planner-evolve":
+        args["method"] = "evolve"
     elif method == "planner-random":
         args["init"] = "random"
-    if budget_s is not None and "time_budget_s" in kw:
+    # plan()'s time_budget_s is wall time: on the CPU clock the planner is stopped by should_stop only
+    if budget_s is not None and "time_budget_s" in kw and clock.kind == "wall":
         args["time_budget_s"] = float(budget_s)
     log: List[tuple] = [(0.0, math.nan, math.nan, math.nan)]
     best = [-math.inf]
