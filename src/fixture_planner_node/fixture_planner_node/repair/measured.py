@@ -16,7 +16,9 @@ lies in its convex hull); weak hands that the layout has, each once; no other ke
 Stages still to come that were not measured take the latest measured stage before them:
 ``propagate: discrepancy`` (the default in ``config/planner.yaml``) keeps its excess mass and the
 first moment of that excess in the product, as a part the file does not know about would stay
-(the file's later removals still happen); ``propagate: file`` uses the file's values.
+(the file's later removals still happen); a deficit scales the later stages' masses by the
+measured ratio instead (a lighter product throughout, not a part missing twice), with the same
+first-moment offset; ``propagate: file`` uses the file's values.
 """
 from __future__ import annotations
 
@@ -179,14 +181,20 @@ def stage_properties(product: Product, measured: Measured, from_stage: int,
         ft = product.stages[t]
         dm = mt - float(ft.mass)
         dmc = mt * ct - float(ft.mass) * np.asarray(ft.cog, float)
-        m = fm + dm
-        if m > 0.05 * fm:
+        if dm >= 0:
+            m = fm + dm
             c = (fm * fc + dmc) / m
             how = f"propagated from stage {t} (excess {dm:+.3f} kg kept)"
-        else:  # the measured deficit exceeds this stage's own mass: scale instead of subtracting
-            m = fm * mt / float(ft.mass)
-            c = fc + (ct - np.asarray(ft.cog, float))
-            how = f"propagated from stage {t} (mass scaled by {mt / float(ft.mass):.3f}, CoG shifted)"
+        else:
+            # A deficit is not a part that stays: subtracting it from stages that the file makes
+            # lighter still counts the missing mass twice (-40 % at stage 0 left the screwdriver's
+            # stage 3 at 0.057 kg with its CoG outside the part). The product is taken as lighter
+            # throughout, by the measured ratio, with the measured first-moment offset
+            # mt (ct - cog_t) scaled with it: the same CoG as the excess rule at dm = 0.
+            ratio = mt / float(ft.mass)
+            m = fm * ratio
+            c = fc + float(ft.mass) / fm * (ct - np.asarray(ft.cog, float))
+            how = f"propagated from stage {t} (mass scaled by {ratio:.3f}, CoG offset kept)"
         lo, hi = fst.vertices.min(axis=0), fst.vertices.max(axis=0)
         c = np.clip(c, lo, hi)        # a carried-forward CoG stays inside this stage's solid's box
         out.append(StageProperties(s, float(m), c, how, fm, fc.copy()))

@@ -78,6 +78,27 @@ def test_unmeasured_later_stages_keep_the_measured_excess_and_its_first_moment(s
     assert stage_properties(screwdriver, m2, 2)[1].mass_kg == 0.3
 
 
+def test_a_measured_deficit_scales_the_later_stages_instead_of_subtracting(screwdriver):
+    """-40 % at stage 0: subtracting 0.4 M_0 from the lighter later stages left stage 3 a few
+    grams with its CoG clipped to the part's box; the product is taken as 0.6 x lighter."""
+    s0 = screwdriver.stages[0]
+    offset = np.array([0.004, -0.002, 0.0])
+    c0 = np.asarray(s0.cog) + offset
+    m = measured_from_dict({"stages": {"0": {"mass_kg": 0.6 * s0.mass, "cog_m": list(c0)}}}, screwdriver)
+    props = stage_properties(screwdriver, m, 1, "discrepancy")
+    for p in props:
+        st = screwdriver.stages[p.index]
+        assert p.mass_kg == pytest.approx(0.6 * st.mass)
+        # by hand: the measured first-moment offset 0.6 M_0 x offset over the stage's 0.6 M_s
+        assert np.allclose(p.cog_m, np.asarray(st.cog) + s0.mass / st.mass * offset)
+        assert "scaled by 0.600" in p.source
+    # continuous through no deficit: a CoG shift alone gives the excess rule's CoG
+    m = measured_from_dict({"stages": {"0": {"mass_kg": s0.mass, "cog_m": list(c0)}}}, screwdriver)
+    for p in stage_properties(screwdriver, m, 1, "discrepancy"):
+        st = screwdriver.stages[p.index]
+        assert np.allclose(p.cog_m, np.asarray(st.cog) + s0.mass / st.mass * offset)
+
+
 def test_a_done_stage_alone_is_carried_forward(screwdriver):
     m = measured_from_dict({"stages": {"0": {"mass_kg": screwdriver.stages[0].mass,
                                              "cog_m": list(screwdriver.stages[0].cog)}}}, screwdriver)
