@@ -73,7 +73,7 @@ objective:                      # multi-stage objective (Eqs. stage_feasibility_
     J10: [0.60, 0.70, 0.80]
 
 search:                         # the search, fixture_planner_node.search
-  method: paper                 # paper = DDPM initialisation + mixed-kernel BO (the paper's planner); evolve = batched CMA-ES over model combinations + grid polish (search.evolve)
+  method: evolve                # paper = DDPM initialisation + mixed-kernel BO (the paper's planner); evolve = batched CMA-ES over model combinations + grid polish (search.evolve)
   seeds: 500                    # |B_500|: unique best records handed to BO as its initial data (paper: 500)
   iterations: 1000              # BO iterations after the seeds, one all-stage evaluation each (paper: 1000)
   init: ddpm                    # default initialisation: ddpm, or random (structured-random, the paper's baseline)
@@ -134,7 +134,7 @@ search:                         # the search, fixture_planner_node.search
     context_records: 300        # with DDPM init, this many other evaluated DDPM-phase records (random sample) join the GP data as context (not seeds, not in the statistics): the prior then reflects ordinary layouts, not only the elite seeds
 
   evolve:                       # method evolve: screening, parallel CMA-ES (cma) over hand-model combinations, grid polish; every phase evaluates in batches
-    evaluations: 300000         # physics evaluations of a plan without a time budget (the same seed and number give the same layout)
+    evaluations: 120000         # physics evaluations of a plan without a time budget (the same seed and number give the same layout)
     screen_fraction: 0.08       # share of the budget for structured-random screening (ranks the model combinations, starts the CMA-ES runs)
     polish_fraction: 0.25       # share kept for the final grid polish around the best layouts (the alternatives)
     batch: 4096                 # layouts per evaluation batch in screening

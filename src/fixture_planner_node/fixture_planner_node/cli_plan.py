@@ -194,10 +194,15 @@ def _run_ablate_init(args) -> int:
     bars = _bars(args)
     try:
         rows = init_ablation(ev, seed=args.seed, weights=args.weights, seeds=args.seeds, iterations=args.iterations,
-                             progress=bars)
+                             progress=bars, time_budget_s=args.time_budget)
     finally:
         bars.close()
     print(format_init_table(rows, len(rows[0]["statistics"]["Q_trimmed"])))
+    for r in rows:
+        j = f"{r['J_star']:.5f}" if r["success"] else "none"
+        print(f"{r['init']:6s}: best all-stage-feasible J {j}, {r['n_evaluations']['init']} initialisation + "
+              f"{r['n_evaluations']['bo']} BO evaluations, {r['unique_all_feasible_archive']} distinct all-stage-feasible "
+              f"layouts, {r['time_s']:.1f} s" + (" (time budget spent)" if r["budget_spent"] else ""))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
     return 0
@@ -222,7 +227,8 @@ def add_plan(sub) -> None:
     p.add_argument("--plots", default=None, metavar="DIR", help="write ddpm_rounds.png and bo_result.png into DIR")
     p.set_defaults(func=_run_plan)
 
-    p = sub.add_parser("ablate-weights", help="Table tab:jk_preset_results: the presets J1..J10 from the same seeds")
+    p = sub.add_parser("ablate-weights", help="Table tab:jk_preset_results: the presets J1..J10 from the same seeds "
+                                              "(method paper)")
     _common(p)
     p.add_argument("--presets", default=None, help="comma-separated presets (default all: J1..J10)")
     p.add_argument("--json", default=None, metavar="OUT", help="also write the rows as JSON")
@@ -230,6 +236,9 @@ def add_plan(sub) -> None:
 
     p = sub.add_parser("ablate-init", help="Table tab:dp_seed_ablation: structured-random versus DDPM initialisation")
     _common(p)
+    p.add_argument("--time-budget", type=float, default=None, metavar="S",
+                   help="equal wall time: each variant plans for S seconds (BO iterations until then, unless "
+                        "--iterations is given)")
     p.add_argument("--weights", default=None, help="objective weight preset (default J4)")
     p.add_argument("--json", default=None, metavar="OUT", help="also write the rows as JSON")
     p.set_defaults(func=_run_ablate_init)

@@ -105,6 +105,11 @@ class Archive:
         """(k,) bool: key already in the archive."""
         return np.fromiter((int(k) in self._keys for k in np.asarray(keys).ravel()), bool, count=np.asarray(keys).size)
 
+    def first_rows(self, keys: np.ndarray) -> np.ndarray:
+        """(k,) int64: the first record of each key, -1 where the key is not in the archive."""
+        keys = np.asarray(keys).ravel()
+        return np.fromiter((self._keys.get(int(k), -1) for k in keys.tolist()), np.int64, count=keys.size)
+
     def unique_rows(self, rows: Optional[np.ndarray] = None) -> np.ndarray:
         """First record of each distinct candidate (among ``rows``), in record order."""
         rows = np.arange(self.n) if rows is None else np.asarray(rows, np.int64)

@@ -97,6 +97,8 @@ class BayesianOptimiser:
         self.gp_j: Optional[IncrementalGP] = None
         #: constant GP prior means (Q_0, J); None = the training targets' mean
         self.prior_means: Tuple[Optional[float], Optional[float]] = (None, None)
+        #: polled inside the hyperparameter fits too (a time budget ends a long fit early)
+        self._stop: Callable[[], bool] = lambda: False
 
     # ------------------------------------------------------------------ GP fitting
     def _fit(self, F: np.ndarray, y: np.ndarray, J: np.ndarray, start: GPHyper, prior_mean=None) -> GPHyper:
@@ -111,7 +113,8 @@ class BayesianOptimiser:
         else:
             pick = np.arange(n)
         ys, _, _ = standardise(y[pick], prior_mean)
-        return fit_hyperparameters(self.kernel, F[pick], ys, self.bounds, start, g.max_fit_iterations, g.jitter)
+        return fit_hyperparameters(self.kernel, F[pick], ys, self.bounds, start, g.max_fit_iterations, g.jitter,
+                                   should_stop=self._stop)
 
     def _build_gps(self, rows: np.ndarray, capacity: int) -> None:
         a = self.archive
@@ -213,6 +216,7 @@ class BayesianOptimiser:
         data without being seeds."""
         out = BORun()
         stop = should_stop or (lambda: False)
+        self._stop = stop
         seed_rows = np.asarray(seed_rows, np.int64)
         a = self.archive
         best = float(np.max(a.J[seed_rows][a.all_feasible[seed_rows]])) if a.all_feasible[seed_rows].any() else float("nan")

@@ -56,6 +56,8 @@ class EvolveRun:
     cycles: int = 0
     trace: List[Tuple[int, float, float]] = field(default_factory=list)
     stopped: str = ""          # "evaluations", "time", "stop" (should_stop) or "" (ran out of work)
+    #: the last polish converged and nothing better was found after it: x* is on a local grid optimum
+    polished: bool = False
 
 
 class _Meter:
@@ -127,7 +129,7 @@ class Evolution:
         ci, cm = self.space.order(idx, models)
         keys = self.space.keys(ci, cm)
         a = self.archive
-        known = np.fromiter((a._keys.get(int(k), -1) for k in keys.tolist()), np.int64, count=len(keys))
+        known = a.first_rows(keys)
         have = known >= 0
         if have.any():
             r = known[have]
@@ -295,14 +297,32 @@ class Evolution:
                     out_m.append(np.repeat(models[None], a.size, axis=0))
         return np.concatenate(out_i), np.concatenate(out_m)
 
+    def _parents(self) -> np.ndarray:
+        """The polish's starting layouts: the best all-stage-feasible layout of each hand-model
+        combination (as a set of models), best first, then the next best layouts overall."""
+        a = self.archive
+        n = self.cfg.polish_parents
+        feas = np.flatnonzero(a.all_feasible)
+        if len(feas) == 0:
+            return feas
+        order = feas[np.lexsort((feas, -a.J[feas]))]
+        combos = np.sort(a.models[order], axis=1) @ np.array([self.space.n_models ** 2, self.space.n_models, 1])
+        _, first = np.unique(combos, return_index=True)
+        picked = list(order[np.sort(first)][:n])
+        for r in order:
+            if len(picked) >= n:
+                break
+            if r not in picked:
+                picked.append(r)
+        return np.asarray(picked, np.int64)
+
     def polish(self, meter: _Meter, progress) -> bool:
         """Steepest-ascent grid climbing from the best distinct feasible layouts; returns True when
         every climb reached a local optimum (False: the budget ended it)."""
-        a = self.archive
-        par = a.best_rows(self.cfg.polish_parents)
-        par = par[a.all_feasible[par]]
+        par = self._parents()
         if len(par) == 0:
             return True
+        a = self.archive
         cur = [(a.idx[r].copy(), a.models[r].copy(), float(a.J[r]) + 1.0) for r in par]
         alive = list(range(len(cur)))
         while alive and not meter.done():
@@ -334,11 +354,14 @@ class Evolution:
         self.screen(meter, cfg.screen_fraction, progress)
         cma_end = 1.0 - cfg.polish_fraction
         stale = 0
+        best_after_polish = self.best
         while not meter.done():
             self.out.cycles += 1
             before = meter.n
             self.cma(meter, cma_end, progress)
             converged = self.polish(meter, progress)
+            self.out.polished = converged
+            best_after_polish = self.best
             if meter.done():
                 break
             if meter.n == before:       # nothing was evaluated (every candidate known): stop
@@ -350,5 +373,7 @@ class Evolution:
             cma_end = meter.used() + left * (1.0 - cfg.polish_fraction)
             if not converged:
                 break
+        if self.out.polished and not (self.best <= best_after_polish):
+            self.out.polished = False       # a later CMA-ES phase found a better layout the polish did not see
         self.out.stopped = meter.reason
         return self.out

@@ -112,7 +112,7 @@ def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: i
         evaluator: the product's :class:`Evaluator` (built at the edge: :func:`load_evaluator`).
         search: the search configuration (default ``evaluator.config.search``).
         seed: random seed (numpy Generator and torch).
-        method: one of :data:`METHODS` (default ``search.method``).
+        method: one of :data:`METHODS`, or ``"default"`` / None: ``search.method``.
         init: method paper: ``"ddpm"`` or ``"random"`` (default ``search.init``).
         seeds: method paper: number of BO seeds (default ``search.seeds``: 500).
         iterations: method paper: BO iterations (default ``search.iterations``: 1000).
@@ -144,15 +144,15 @@ def plan(evaluator: Evaluator, *, search: Optional[SearchConfig] = None, seed: i
     search = evaluator.config.search if search is None else search
     if not isinstance(search, SearchConfig):
         raise TypeError(f"plan(search=...) takes a SearchConfig (PlannerConfig.search), got {type(search).__name__}")
-    method = method or search.method
+    method = search.method if method in (None, "default") else method
     if method not in METHODS:
-        raise FixturePlannerError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+        raise FixturePlannerError(f"method must be one of {', '.join(METHODS)} or 'default', got {method!r}")
     deadline = _deadline(t_start, time_budget_s)
+    init, n_seeds, n_iter = _budget(search, init, seeds, iterations)   # checked for either method: a bad value is an error
     if method == "evolve":
         if initial is not None:
             raise FixturePlannerError("initial= (reused initial data) is for method 'paper' only")
         return _plan_evolve(evaluator, search, seed, evaluations, deadline, weights, progress, should_stop, t_start)
-    init, n_seeds, n_iter = _budget(search, init, seeds, iterations)
     run = _Run.start(evaluator, search, seed, weights, progress, should_stop, deadline)
 
     t0 = time.perf_counter()

@@ -77,7 +77,9 @@ def plot_bo(res: PlanResult, out: Union[str, Path]) -> Path:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.6), gridspec_kw={"width_ratios": [1, 1.6]})
     curve = cumulative_unique_feasible(res.archive, res.bo_rows)
     a1.plot(np.arange(1, len(curve) + 1), curve, color="tab:green")
-    a1.set_xlabel("BO iteration")
+    # method evolve: its archive keeps the all-stage-feasible layouts of the CMA-ES and polish phases
+    evolve = getattr(res, "method", "paper") == "evolve"
+    a1.set_xlabel("archived CMA-ES / polish layout" if evolve else "BO iteration")
     a1.set_ylabel("unique all-stage-feasible layouts")
     a1.grid(alpha=0.3)
     a1.set_title("(1) cumulative unique all-stage-feasible")
@@ -100,7 +102,7 @@ def plot_bo(res: PlanResult, out: Union[str, Path]) -> Path:
                         xytext=(4, 4), textcoords="offset points")
         a2.set_title(f"(2) explored locations, x* (red): J = {res.report.J:.4f}")
     a2.legend(loc="lower left", fontsize=7, markerscale=2)
-    fig.suptitle(f"{res.evaluator.product.name}: BO search")
+    fig.suptitle(f"{res.evaluator.product.name}: {'evolve' if evolve else 'BO'} search")
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     plt.close(fig)

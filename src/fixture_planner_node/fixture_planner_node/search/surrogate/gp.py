@@ -17,7 +17,7 @@ Shapes: features (n, 15); targets (n,).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.linalg import cho_solve, cholesky, solve_triangular
@@ -82,9 +82,12 @@ def log_marginal_likelihood(kernel: MixedKernel, F: np.ndarray, y: np.ndarray, h
 
 
 def fit_hyperparameters(kernel: MixedKernel, F: np.ndarray, y: np.ndarray, bounds: Sequence[Tuple[float, float]],
-                        start: GPHyper, max_iter: int = 80, jitter: float = 1e-8) -> GPHyper:
+                        start: GPHyper, max_iter: int = 80, jitter: float = 1e-8,
+                        should_stop: Optional[Callable[[], bool]] = None) -> GPHyper:
     """Maximise the log marginal likelihood of standardised ``y`` over log theta within ``bounds``
-    (4 pairs: L_p, L_d, signal_var, noise_var); returns the best point (``start`` if nothing better)."""
+    (4 pairs: L_p, L_d, signal_var, noise_var); returns the best point (``start`` if nothing better).
+    ``should_stop`` is polled after each L-BFGS-B iteration (a time budget): True ends the fit at
+    the current iterate."""
     if max_iter <= 0 or len(y) < 3:
         return start
     lb = np.log([b[0] for b in bounds])
@@ -98,8 +101,12 @@ def fit_hyperparameters(kernel: MixedKernel, F: np.ndarray, y: np.ndarray, bound
 
     f0 = neg(x0)[0]
     try:
+        def callback(intermediate_result):
+            if should_stop is not None and should_stop():
+                raise StopIteration
+
         res = minimize(neg, x0, jac=True, method="L-BFGS-B", bounds=list(zip(lb, ub)),
-                       options={"maxiter": int(max_iter)})
+                       options={"maxiter": int(max_iter)}, callback=callback)
         if np.isfinite(res.fun) and res.fun <= f0:
             return GPHyper.from_log(np.clip(res.x, lb, ub))
     except (ValueError, np.linalg.LinAlgError):

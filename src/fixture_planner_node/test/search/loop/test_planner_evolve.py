@@ -47,7 +47,7 @@ def test_polish_leaves_x_star_on_a_local_grid_optimum(evaluators, tiny_search):
     model change of x* gives a better all-stage-feasible layout (independent enumeration)."""
     ev = evaluators.get("shaver")
     res = _plan(ev, tiny_search, seed=1, evaluations=40000)
-    assert res.success
+    assert res.success and res.evolve.polished
     a = res.archive
     best = int(np.flatnonzero(a.all_feasible)[np.argmax(a.J[a.all_feasible])])
     idx, models = a.idx[best], a.models[best]

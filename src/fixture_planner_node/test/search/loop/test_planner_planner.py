@@ -131,13 +131,13 @@ def test_paper_method_gives_the_same_layout_as_before(evaluators, tiny_search, i
 
 def test_method_selection(evaluators, tiny_search):
     ev = evaluators.get("shaver")
-    with pytest.raises(FixturePlannerError, match="method must be one of evolve, paper, got 'bogus'"):
+    with pytest.raises(FixturePlannerError, match="method must be one of evolve, paper or 'default', got 'bogus'"):
         plan(ev, search=tiny_search, method="bogus")
     # no method: the configured search.method
     evolve_cfg = tiny_search.model_copy(update={"method": "evolve"})
     res = plan(ev, search=evolve_cfg, seed=0, evaluations=3000)
     assert res.method == "evolve" and res.evolve is not None and res.bo is None and res.ddpm is None
-    res = plan(ev, search=tiny_search, seed=0, seeds=10, iterations=3)
+    res = plan(ev, search=tiny_search, seed=0, seeds=10, iterations=3, method="default")
     assert res.method == "paper" and res.evolve is None and len(res.bo_rows) == 3
     with pytest.raises(FixturePlannerError, match="time_budget_s must be a finite number"):
         plan(ev, search=tiny_search, time_budget_s=-1.0)

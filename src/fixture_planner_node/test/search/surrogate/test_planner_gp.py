@@ -87,3 +87,25 @@ def test_marginal_likelihood_gradient_and_fit():
         assert lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9)
     # noise of about 0.05 on a unit-variance target: the fitted noise variance is small
     assert fit.noise_var < 0.05
+
+
+def test_a_stop_request_ends_the_fit_after_its_first_iteration():
+    """A time budget reaching into a hyperparameter fit ends it at the current L-BFGS-B iterate: one
+    iteration is polled, and its result is a valid (worse than converged) fit."""
+    rng = np.random.default_rng(4)
+    F = feats(rng, 50)
+    ys, _, _ = standardise(target(F) + 0.05 * rng.normal(size=50))
+    h = GPHyper(0.9, 0.7, 0.6, 0.2)
+    bounds = [(0.01, 3.0), (0.05, 20.0), (0.01, 20.0), (1e-6, 1.0)]
+    polls = []
+
+    def stop():
+        polls.append(1)
+        return True
+
+    early = fit_hyperparameters(KERNEL, F, ys, bounds, h, max_iter=60, should_stop=stop)
+    full = fit_hyperparameters(KERNEL, F, ys, bounds, h, max_iter=60, should_stop=lambda: False)
+    assert len(polls) == 1
+    v0 = log_marginal_likelihood(KERNEL, F, ys, h)[0]
+    v_early = log_marginal_likelihood(KERNEL, F, ys, early)[0]
+    assert v0 <= v_early < log_marginal_likelihood(KERNEL, F, ys, full)[0]
