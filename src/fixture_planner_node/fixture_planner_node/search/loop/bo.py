@@ -97,8 +97,9 @@ class BayesianOptimiser:
         self.gp_j: Optional[IncrementalGP] = None
         #: constant GP prior means (Q_0, J); None = the training targets' mean
         self.prior_means: Tuple[Optional[float], Optional[float]] = (None, None)
-        #: polled inside the hyperparameter fits too (a time budget ends a long fit early)
-        self._stop: Callable[[], bool] = lambda: False
+        #: polled after each iteration of the hyperparameter fits (the planner sets it to its time
+        #: budget's deadline: a long fit ends early when the budget is spent)
+        self.fit_should_stop: Callable[[], bool] = lambda: False
 
     # ------------------------------------------------------------------ GP fitting
     def _fit(self, F: np.ndarray, y: np.ndarray, J: np.ndarray, start: GPHyper, prior_mean=None) -> GPHyper:
@@ -114,7 +115,7 @@ class BayesianOptimiser:
             pick = np.arange(n)
         ys, _, _ = standardise(y[pick], prior_mean)
         return fit_hyperparameters(self.kernel, F[pick], ys, self.bounds, start, g.max_fit_iterations, g.jitter,
-                                   should_stop=self._stop)
+                                   should_stop=self.fit_should_stop)
 
     def _build_gps(self, rows: np.ndarray, capacity: int) -> None:
         a = self.archive
@@ -216,7 +217,6 @@ class BayesianOptimiser:
         data without being seeds."""
         out = BORun()
         stop = should_stop or (lambda: False)
-        self._stop = stop
         seed_rows = np.asarray(seed_rows, np.int64)
         a = self.archive
         best = float(np.max(a.J[seed_rows][a.all_feasible[seed_rows]])) if a.all_feasible[seed_rows].any() else float("nan")

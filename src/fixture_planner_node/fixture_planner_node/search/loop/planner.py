@@ -375,6 +375,8 @@ def _optimise(run: _Run, start: InitialData, n_iter: int, cancelled: bool) -> Tu
     if not cancelled and not run.stop() and n_iter > 0:
         archive, reference, context = run.archive, start.reference, start.context
         bo = BayesianOptimiser(run.ev, run.space, archive, run.search, run.weights, run.rng)
+        if run.deadline is not None:
+            bo.fit_should_stop = lambda: time.perf_counter() >= run.deadline
         if run.search.gp.prior_mean == "random_records" and len(reference):
             # the expected target of a structured-random candidate: the DDPM's R0 training data, or
             # the structured-random seeds themselves
