@@ -74,8 +74,13 @@ def test_run_job_reports_a_broken_product_and_an_infeasible_one_and_plans_a_good
 
 
 def test_a_time_budget_ends_a_full_size_plan_early_with_its_best_so_far(make_product):
-    # the packaged search (DDPM 6 rounds, 500 seeds, 1000 BO iterations) under a 2 s budget
+    # the packaged search (the default method's 120,000 evaluations) under a 2 s budget
+    from fixture_planner_node.config import load_config
+
     r = run_job(Job(0, "plate", str(make_product([{}, {}])), Scenario(), 0, "x", time_budget_s=2.0))
     assert r.status in (FEASIBLE, INFEASIBLE), r.reason
-    n = r.details["n_evaluations"]
-    assert n["bo"] < 1000  # the configured 1000 BO iterations were not all run
+    assert r.details["stopped_at_budget"]
+    if r.status == FEASIBLE:
+        assert r.reason == "stopped at the time budget"
+    # the configured evaluations were not all spent
+    assert sum(r.details["n_evaluations"].values()) < load_config().search.evolve.evaluations

@@ -113,11 +113,14 @@ def run_job(job: Job) -> JobResult:
         out.reason = f"{type(exc).__name__}: {exc} (at {os.path.basename(last.filename)}:{last.lineno})"
     else:
         out.J = float(res.layout["J"]) if res.layout else None
+        # plan(time_budget_s=) marks a budget stop with budget_spent; the should_stop fallback
+        # of an older plan() with cancelled
+        stopped = bool(getattr(res, "budget_spent", False)) or res.cancelled
         out.details = {"timings_s": dict(res.timings_s), "n_evaluations": dict(res.n_evaluations),
-                       "cancelled": bool(res.cancelled)}
+                       "cancelled": bool(res.cancelled), "stopped_at_budget": stopped}
         if res.success:
             out.status = FEASIBLE
-            out.reason = "stopped at the time budget" if res.cancelled else ""
+            out.reason = "stopped at the time budget" if stopped else ""
             out.layout = dict(res.layout)
             out.layout["scenario"] = job.scenario.to_dict()
         else:

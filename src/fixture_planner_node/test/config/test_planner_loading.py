@@ -23,8 +23,11 @@ def test_overrides_merge_and_validate():
     assert cfg.physics.alpha_sf == 3.0 and cfg.physics.g0_m_s2 == 9.81
     # the search section is typed; an override merges into the packaged one key by key
     assert cfg.search.ddpm.rounds == 5 and cfg.search.ddpm.hidden == 128 and cfg.search.bo.alpha_acq == 0.7
-    # unknown top-level sections are kept raw
-    assert set(load_config(overrides={"other": {"x": 1}}).extra_sections) == {"other"}
+    # top-level sections the planner's schema does not type (the packaged repair section, read by
+    # fixture_planner_node.repair) are kept raw, and an override adds its own
+    packaged = set(load_config().extra_sections)
+    assert set(load_config(overrides={"other": {"x": 1}}).extra_sections) == packaged | {"other"}
+    assert load_config(overrides={"other": {"x": 1}}).extra_sections["other"] == {"x": 1}
     with pytest.raises(ConfigError, match=r"^overrides: physics.alpha_sf: .*\(got -2\)$"):
         load_config(overrides={"physics": {"alpha_sf": -2}})
     with pytest.raises(ConfigError, match=r"^overrides: search.rounds: Extra inputs are not permitted"):
