@@ -102,7 +102,8 @@ def plan_layout(product: str, folder: Path) -> Path:
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)
         subprocess.run([sys.executable, "-m", "fixture_planner_node.cli", "plan", "--product", product, "--out",
-                        str(path), "--seeds", "100", "--iterations", "100", "--seed", "0"], check=True, timeout=1800)
+                        str(path), "--method", "paper", "--seeds", "100", "--iterations", "100", "--seed", "0"],
+                       check=True, timeout=1800)  # the layouts the campaign in BENCHMARKS.md ran on
     return path
 
 

@@ -337,7 +337,7 @@ def main(argv=None) -> int:
         else:
             if layout is None:
                 from cell_bringup.demo import plan_layout
-                plan_layout("screwdriver", out, quick=True, seed=0)
+                plan_layout("screwdriver", out, seed=0)
                 layout = out / "layout.json"
             cell = None
             try:

@@ -40,12 +40,12 @@ def log(msg: str) -> None:
     print(f"[demo {time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-def plan_layout(product: str, out: Path, quick: bool, seed: int) -> dict:
+def plan_layout(product: str, out: Path, seed: int) -> dict:
     from .bringup import executable
     cmd = [executable("fixture_planner_node", "fixture-planner"), "plan", "--product", product,
            "--out", str(out / "layout.json"), "--seed", str(seed), "--plots", str(out / "plots")]
-    if quick:
-        cmd += ["--seeds", "100", "--iterations", "100"]
+    # quick or not, the default plan (method evolve, about 17 s of CPU): its budget is not what
+    # makes the full demo long
     log("planning: " + " ".join(cmd[1:]))
     subprocess.run(cmd, check=True)
     return json.loads((out / "layout.json").read_text())
@@ -449,7 +449,7 @@ def _run(argv=None) -> int:
     parser.add_argument("--product", default=None,
                         help="a built-in product name or a product folder (default: the scenario's "
                         "product, else screwdriver)")
-    parser.add_argument("--quick", action="store_true", help="small planning budget, short protocol")
+    parser.add_argument("--quick", action="store_true", help="the short protocol (fewer trials per test)")
     parser.add_argument("--out", type=Path, default=Path("out/demo"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--bags-dir", type=Path, default=ROOT / "bags", help="where the bag is recorded")
@@ -500,7 +500,7 @@ def _run(argv=None) -> int:
         (out / "layout.json").write_text(json.dumps(layout, indent=2))
         log(f"layout from {args.layout} (not planned)")
     else:
-        layout = plan_layout(args.product, out, args.quick, args.seed)
+        layout = plan_layout(args.product, out, args.seed)
     log("layout: " + ", ".join(f"hand {h['id']} {h['model']} at "
                                f"{[round(v, 4) for v in h['position']]}" for h in layout["hands"]))
     log("per-stage quality: " + ", ".join(f"{st['name']} Q={st['quality']:.3f}"

@@ -115,6 +115,12 @@ def _run_plan(args) -> int:
     if out.parent and not out.parent.exists():
         raise FixturePlannerError(f"--out {out}: folder {out.parent} does not exist")
     ev = _evaluator(args)
+    method = _method(args) or ev.config.search.method
+    paper_only = [flag for flag, v in (("--seeds", args.seeds), ("--iterations", args.iterations),
+                                       ("--init", args.init)) if v is not None]
+    if method != "paper" and paper_only:
+        print(f"fixture-planner plan: {', '.join(paper_only)} only apply to --method paper; method "
+              f"{method} ignores them (its budget: --evaluations or --time-budget)", file=sys.stderr)
     bars = _bars(args)
     try:
         res = plan(ev, seed=args.seed, method=_method(args), init=args.init, seeds=args.seeds,

@@ -74,6 +74,9 @@ def test_plan_method_and_time_budget(tmp_path, tiny_config, capsys):
     text = capsys.readouterr().out
     d = json.loads(out.read_text())
     assert d["method"] == "evolve" and d["evaluations"] == 8000 and "method evolve" in text
+    # the paper method's budget flags are not silently dropped: the user is told
+    assert main(base + ["--method", "evolve", "--evaluations", "8000", "--seeds", "20", "--out", str(out)]) == 0
+    assert "--seeds only apply to --method paper; method evolve ignores them" in capsys.readouterr().err
     # default: the configured search.method (paper in the tiny configuration)
     assert main(base + ["--seed", "4", "--seeds", "20", "--iterations", "12", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["method"] == "paper"
