@@ -17,7 +17,12 @@ Here the handlers are installed before any heavy import and rclpy's are not inst
 the phase the process is in:
 
 * :data:`STARTING` (imports, ``rclpy.init``; nothing to clean up yet): the first signal raises
-  ``KeyboardInterrupt`` in the main thread, which ``run_node`` turns into exit code 0;
+  ``KeyboardInterrupt`` in the main thread, which ``run_node`` turns into exit code 0. Where it
+  lands in code whose exceptions Python cannot propagate (a weakref callback of importlib's
+  module locks, a ``__del__``), Python would print it as "Exception ignored in ..." with a
+  traceback and go on; our :func:`sys.unraisablehook` keeps that one quiet, and the stop, already
+  recorded, ends the process as soon as the imports are done (seen in CI: SIGTERM 0.05 s after
+  start);
 * :data:`BUILDING` (the node's constructor: devices opened, threads started, a bag created): the
   stop is only recorded; the construction completes, then the node is destroyed in full. Long
   construction steps may poll :func:`stop_requested` and return early;
@@ -59,6 +64,14 @@ def _handle(signum: int, _frame) -> None:
         raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
+def _quiet_unraisable(previous):
+    def hook(unraisable) -> None:
+        if unraisable.exc_type is KeyboardInterrupt and _stop.is_set():
+            return                  # our own stop, swallowed where it landed: the flag carries it
+        previous(unraisable)
+    return hook
+
+
 def install() -> None:
     """SIGINT and SIGTERM become a stop request (main thread only; a no-op elsewhere and when
     already installed). The process is then in phase :data:`STARTING`."""
@@ -67,6 +80,7 @@ def install() -> None:
         return
     for sig in STOP_SIGNALS:
         signal.signal(sig, _handle)
+    sys.unraisablehook = _quiet_unraisable(sys.unraisablehook)
     _installed = True
 
 

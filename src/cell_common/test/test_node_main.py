@@ -87,3 +87,33 @@ def test_a_bad_parameter_exits_2_with_one_line_and_a_bug_exits_1(procs, case, co
         assert [l for l in node.output.splitlines() if l.startswith("bad:")] == ["bad: starting", line]
     else:
         assert "Traceback" in node.output                 # a bug keeps its traceback
+
+
+UNRAISABLE = textwrap.dedent('''
+    # a stop signal that lands inside a weakref callback, as one did inside importlib's module
+    # lock callback while a node was still importing (CI): Python cannot raise it there
+    import os, signal, weakref
+    from cell_common import stop_signals
+    stop_signals.install()
+    class Thing: pass
+    thing = Thing()
+    def on_collected(_ref):
+        os.kill(os.getpid(), signal.SIGTERM)
+        sum(i for i in range(100000))          # the handler runs in here
+    ref = weakref.ref(thing, on_collected)
+    del thing
+    print("stop requested:", stop_signals.stop_requested(), flush=True)
+    # an unraisable error that is not our stop is still reported
+    class Broken:
+        def __del__(self): raise ValueError("not a stop")
+    Broken()
+''')
+
+
+def test_a_stop_signal_that_python_cannot_raise_is_kept_quiet_and_still_recorded(procs):
+    proc = procs.python("-c", UNRAISABLE, name="unraisable")
+    assert proc.popen.wait(30) == 0
+    out = proc.output
+    assert "stop requested: True" in out
+    assert "KeyboardInterrupt" not in out, out
+    assert "ValueError: not a stop" in out, out
