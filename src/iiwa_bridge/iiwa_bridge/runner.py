@@ -376,6 +376,7 @@ class BridgeCore:
             else:
                 gen = directional_load(ctx, q0, target, goal.name, goal.rate, goal.max_displacement)
             self._gen = gen
+            self._holding = False         # a hold belongs to the operation it began in
             self._started = False
             self._cancel = False
             # the clients whose lease is fresh now hold this operation; a client that starts
@@ -478,6 +479,7 @@ class BridgeCore:
         dt = self.config.control.period_s if dt is None else dt
         now = self.clock()
         self.cycles += 1
+        self.just_held = None             # set again only in the cycle a hold begins
         current = self.stall_guard.may_judge(now)
         state = self.backend.state()
         issued: Stop | None = None
@@ -516,12 +518,12 @@ class BridgeCore:
                     issued = stop
                 elif current:
                     late = self._late_input(now, wrench_time)
-                    self.just_held = late if late is not None and not self._holding else None
+                    if late is not None and not self._holding:
+                        self.just_held = late
+                        self.input_holds += 1
                     self._holding = late is not None
                     if late is None:
                         self._advance(now, state, wrench_time)
-                    elif self.just_held is not None:
-                        self.input_holds += 1
         self.backend.tick(dt)
         return issued
 

@@ -138,6 +138,8 @@ def test_a_late_ft_stream_holds_the_motion_and_the_operation_goes_on(make_harnes
         np.testing.assert_array_equal(q[k], q[first_held])
     assert np.max(np.abs(q[TRIGGER_CYCLE] - q[TRIGGER_CYCLE - 1])) > 1e-5
     assert np.max(np.abs(q[gap.stop + 2] - q[gap.stop - 1])) > 1e-5
+    # the hold is reported in the one cycle it began (the node logs it once), not after it
+    assert h.core.just_held is None
 
 
 def test_the_hold_must_be_below_both_timeouts():
