@@ -29,18 +29,14 @@ WRENCH_TOPIC = "/ft_sensor/wrench"
 TRIAL_TOPIC = "/cell/trial"
 
 _LINE = "=" * 80
+#: the std_msgs/Header and builtin_interfaces/Time definitions every stamped message embeds
+_HEADER_DEFS = [_LINE, "MSG: std_msgs/Header", "builtin_interfaces/Time stamp", "string frame_id",
+                _LINE, "MSG: builtin_interfaces/Time", "int32 sec", "uint32 nanosec"]
 WRENCH_STAMPED_DEF = "\n".join([
     "# A wrench with reference coordinate frame and timestamp",
     "std_msgs/Header header",
     "Wrench wrench",
-    _LINE,
-    "MSG: std_msgs/Header",
-    "builtin_interfaces/Time stamp",
-    "string frame_id",
-    _LINE,
-    "MSG: builtin_interfaces/Time",
-    "int32 sec",
-    "uint32 nanosec",
+    *_HEADER_DEFS,
     _LINE,
     "MSG: geometry_msgs/Wrench",
     "Vector3  force",
@@ -56,16 +52,7 @@ def _trial_marker_def(with_stage: bool) -> str:
     """TrialMarker's ros2msg text as rosbag2 embeds it: before ``uint8 stage`` was appended, or after."""
     fields = ["std_msgs/Header header", "string object", "string kind", "string name", "uint32 trial",
               "bool active"] + (["uint8 stage"] if with_stage else [])
-    return "\n".join(fields + [
-        _LINE,
-        "MSG: std_msgs/Header",
-        "builtin_interfaces/Time stamp",
-        "string frame_id",
-        _LINE,
-        "MSG: builtin_interfaces/Time",
-        "int32 sec",
-        "uint32 nanosec",
-    ]) + "\n"
+    return "\n".join(fields + _HEADER_DEFS) + "\n"
 
 
 TRIAL_MARKER_DEF = _trial_marker_def(with_stage=False)
