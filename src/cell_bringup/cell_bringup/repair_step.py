@@ -83,6 +83,15 @@ def decide(success: bool, current: dict, repaired: Optional[dict], moved_hands, 
     return "apply", reason
 
 
+def losses_after_repair(vacuum_losses: list, repaired: Optional[dict]) -> list:
+    """The (stage, hand id) vacuum losses that still make a hand weak after ``repaired`` was
+    applied: a hand whose model the repair changed has a new balloon (the planner's weak-hand
+    model, repair/weak.py), so its earlier losses no longer count; kept, they would make the next
+    stage's re-check take the new balloon as weak and replace it again."""
+    new = {int(h) for h in (repaired or {}).get("changed_models") or []}
+    return [(s, h) for s, h in vacuum_losses if int(h) not in new]
+
+
 def layout_to_msg(layout: dict, product: str) -> FixtureLayout:
     from fixture_msgs.msg import BalloonHand
 
@@ -165,6 +174,9 @@ class RepairStep:
         if action == "apply":
             decision.outcome = apply_repair(self, self.product, stage, repaired, self.lift_m)
             decision.action = "repaired" if decision.outcome.success else "stop"
+            if decision.outcome.success:
+                with self._cond:
+                    self.vacuum_losses = losses_after_repair(self.vacuum_losses, repaired)
             if not decision.outcome.success:
                 decision.reason = f"the repair could not be applied: {why}"
         self.decisions.append(decision)

@@ -7,7 +7,7 @@ from cell_description.products import load_product
 
 from cell_bringup.protocol import directional_grip_point
 from cell_bringup.repair_procedure import STEPS, apply_repair
-from cell_bringup.repair_step import decide, needs_change
+from cell_bringup.repair_step import decide, losses_after_repair, needs_change
 
 CURRENT = {"hands": [{"id": 1, "model": "SGB40", "position": [0.143, -0.001, 0.0]},
                      {"id": 2, "model": "SGB40", "position": [0.034, 0.001, 0.0]},
@@ -82,3 +82,13 @@ def test_the_decision_follows_auto_repair():
     assert action == "stop" and "auto_repair is off" in why and "stage 2 tips" in why
     action, why = decide(False, CURRENT, None, [], "no layout within budget", auto_repair=True)
     assert action == "stop" and why == "no feasible repair: no layout within budget"
+
+
+def test_a_new_balloon_is_no_longer_weak_but_a_moved_or_retracted_hand_is():
+    losses = [(0, 2), (1, 2), (1, 3)]
+    # hand 2 got another model: its earlier losses were the old balloon's
+    assert losses_after_repair(losses, {"changed_models": [2], "moved_hands": []}) == [(1, 3)]
+    # moved or retracted hands keep their balloon, and so their losses
+    assert losses_after_repair(losses, {"changed_models": [], "moved_hands": [2],
+                                        "retracted_hands": [3]}) == losses
+    assert losses_after_repair(losses, None) == losses

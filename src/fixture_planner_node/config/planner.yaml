@@ -162,9 +162,11 @@ repair:                         # fixture-planner repair / action planner/repair
   max_cost: 12.0                # change sets costing more are not tried: that is a re-plan (fixture-planner plan)
   max_moved_hands: 2            # at most this many hands moved by one repair (3 would be a re-plan)
   retract_drop_m: 0.02          # a retracted hand's module target: this far below the stage-0 surface at its x, y
-  weak_hands:                   # a hand that lost vacuum in a stage ("weak_hands" of the measurements): its seal is taken as weak
-    suction_factor: 0.5         # its F_suc is scaled by this (0 = it only pushes) ...
-    torsion_factor: 0.5         # ... and its T_suc by this, wherever it stands; a new model (a new balloon) is not weak
+  weak_hands:                   # a hand that lost vacuum outside the directional tests ("weak_hands" of the measurements)
+    suction_factor: 0.0         # its F_suc is scaled by this: 0 = it only pushes. Why 0: losing vacuum under an operation's load shows its
+    torsion_factor: 0.0         # capacity is below that load, which the measurements do not carry; 0 is the one bound that evidence gives
+                                # (the twin's weak-hand scenarios are 0.1; the former 0.5 called their hand holding and the pulls failed
+                                # again, BENCHMARKS "Closed loop"). Wherever it stands, until its balloon is replaced (a model change)
   propagate: discrepancy        # stages after the last measured one: discrepancy = the measured excess mass and its first moment stay in the product (a part left in), a deficit scales the later masses; file = the file's values
   move_two_pitch_m: 0.008       # two-hand moves: pairs of G_0 points on this coarser lattice first ...
   refine_radius_m: 0.004        # ... then every G_0 point within this radius of the best coarse pairs' hands ...

@@ -54,6 +54,14 @@ PAIRS = tuple(combinations(range(3), 2))
 GRAVITY_ONLY = "gravity only"
 
 
+def _ratio(demand: np.ndarray, capacity: np.ndarray) -> np.ndarray:
+    """demand / capacity (both >= 0), 0 where there is no demand, inf where a demand meets no capacity."""
+    demand, capacity = np.broadcast_arrays(np.asarray(demand, float), np.asarray(capacity, float))
+    out = np.where(demand > 0, np.inf, 0.0)
+    np.divide(demand, capacity, out=out, where=capacity > 0)
+    return out
+
+
 @dataclass
 class StageData:
     """Everything the evaluator precomputes for one stage."""
@@ -362,8 +370,10 @@ class Evaluator:
         act_f = active.astype(float)
         n_div = np.maximum(n_act, 1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t_util = (np.maximum(-f[:, 0], 0.0).max(axis=1) / f_cap * act_f).max(axis=1)
-            q_util = np.where(n_act > 0, mu_abs.max(axis=1) / t_lim, 0.0)
+            # a demand over a zero capacity (a weak seal at factor 0, repair.weak_hands) is a full
+            # utilisation, no demand on it none: 0 / 0 would make Q NaN for every such layout
+            t_util = (_ratio(np.maximum(-f[:, 0], 0.0).max(axis=1), f_cap) * act_f).max(axis=1)
+            q_util = np.where(n_act > 0, _ratio(mu_abs.max(axis=1), t_lim), 0.0)
             # where the discs carry a moment: how much of their bending capacity it takes
             b_util = np.where(alloc["bending"][:, 0] > 0, alloc["bending"][:, 0] / alloc["bending_cap"][:, 0],
                               0.0).max(axis=(1, 2))

@@ -2,9 +2,12 @@
 
 Model (``repair.weak_hands`` in ``config/planner.yaml``): the hand's suction force F_suc is scaled
 by ``suction_factor`` and its torsion capacity T_suc by ``torsion_factor`` (0 = it only pushes:
-no tensile force, no torsion). The weakness belongs to the hand's balloon, so it follows the hand
-wherever it is moved; a model change replaces the balloon, and the new one is not weak. A hand
-can also be retracted (lowered out of contact): then it carries nothing at all.
+no tensile force, no torsion; the packaged 0, 0). A hand that lost vacuum under an operation's
+load is evidence that its capacity is below that load; the measurements name the hand, not the
+load, so 0 is the bound the evidence gives (a milder factor let the planner call a hand holding
+that then let go again under the same pulls). The weakness belongs to the hand's balloon, so it
+follows the hand wherever it is moved; a model change replaces the balloon, and the new one is not
+weak. A hand can also be retracted (lowered out of contact): then it carries nothing at all.
 """
 from __future__ import annotations
 

@@ -192,3 +192,22 @@ def test_bad_requests_are_refused(shaver, evaluators):
     res = repair_layout(ev, lay, 2, measured_from_dict(_shift(ev.product, 2, 0.0, -0.012), ev.product))
     with pytest.raises(RepairRequestError, match="stage already done"):
         repair_layout(ev, layout_from_dict(res.layout), 1, m)
+
+
+@pytest.mark.parametrize("product", ["screwdriver", "shaver"])
+def test_a_hand_that_lost_vacuum_is_not_trusted_with_the_pulls_again(evaluators, product):
+    # the twin's weak hand lost vacuum under the pulls of stage 0; with the packaged weak-hand model
+    # the re-check at stage 1 must stop relying on its suction (retract, re-model or move around it),
+    # not call the layout holding while the same pulls come again
+    ev, lay = evaluators.get(product), read_layout(EXAMPLES / f"{product}_layout.json")
+    weak = measured_from_dict({"stages": {}, "weak_hands": [2]}, ev.product)
+    stages = list(range(1, ev.n_stages))
+    # as it stands the layout needs hand 2's suction somewhere from stage 1 on
+    assert not all(f for f, _ in _independent(ev.product, {}, lay.to_dict(), stages, weak=[2], factors=(0.0, 0.0)))
+    res = repair_layout(ev, lay, 1, weak)
+    assert res.success and res.repaired, res.reason
+    assert "weak hands [2]" in res.reason
+    still_weak = [] if 2 in res.changed_models else [2]
+    after = _independent(ev.product, {}, res.layout, stages, retracted=res.retracted_hands, weak=still_weak,
+                         factors=(0.0, 0.0))
+    assert all(f for f, _ in after) and all(np.isfinite(q) for _, q in after)

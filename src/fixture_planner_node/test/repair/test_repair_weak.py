@@ -67,3 +67,20 @@ def test_with_mass_properties_changes_only_the_stage_named(evaluators):
     assert ev.stages[2].mass == st.mass                 # the original is untouched
     # gravity-only wrench about the CoG: F_z = -m g
     assert moved.stages[2].wrench[0, 0, 2] == pytest.approx(-2 * st.mass * ev.config.physics.g0_m_s2)
+
+
+def test_a_hand_with_no_suction_left_only_pushes_and_scores_finite(make_product, shapes):
+    # gravity only: three hands pushing carry the plate; the weak hand's zero capacity meets no
+    # tensile demand and no torsion, so the stage stays feasible with a finite quality (0 / 0 made
+    # it NaN, and a NaN quality is never acceptable to the repair)
+    folder = make_product([{"mass_kg": 0.5, "operations": []}, {"mass_kg": 0.5, "operations": [_pull(60.0)]}])
+    ev = load_evaluator(folder)
+    pos = np.array(shapes.triangle(0.10))
+    mdl = np.array([2, 2, 2])
+    zero = [[1, 1], [0, 0], [1, 1]]
+    r = ev.evaluate_stages(pos[None], mdl[None], [0, 1], capacity_scale=zero)
+    assert r.feasible[0, 0] and np.isfinite(r.quality[0, 0]) and r.quality[0, 0] > 0
+    assert not r.feasible[0, 1]                        # the pull needs tension from every hand
+    rep = ev.evaluate_layout(pos, mdl, capacity_scale=zero)
+    assert np.isfinite(rep.stages[0].quality) and rep.stages[0].feasible
+    assert any("hand 2 tensile demand" in f for f in rep.stages[1].failed_checks)
