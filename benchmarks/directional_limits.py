@@ -33,7 +33,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cell_description.vocabulary import DIRECTIONAL_TESTS  # noqa: E402
-from fixture_planner_node.physics.directional_limits import layout_directional_limits  # noqa: E402
+from fixture_planner_node.physics.directional_limits import layout_directional_limits, sensor_point  # noqa: E402
 from fixture_planner_node.resolve import load_evaluator  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,6 +97,8 @@ def main() -> int:
     ap.add_argument("--twin-config", default=None, help="twin.yaml to use (default: the packaged one)")
     ap.add_argument("--no-twin", action="store_true", help="predicted limits and the paper only")
     ap.add_argument("--json", default=None, help="also write the table as JSON here")
+    ap.add_argument("--pure-moment", action="store_true",
+                    help="the model's rotations as pure moments (without the hands' compliance)")
     args = ap.parse_args()
     twin_config = None
     if args.twin_config:
@@ -109,8 +111,9 @@ def main() -> int:
         ev = load_evaluator(product)
         pos = np.array([h["position"] for h in layout["hands"]], float)
         mdl = [ev.models.index(h["model"]) for h in layout["hands"]]
-        pred1 = layout_directional_limits(ev, pos, mdl, slip=True, alpha_sf=1.0)[0]
-        pred_a = layout_directional_limits(ev, pos, mdl, slip=True)[0]
+        sensor = sensor_point()
+        pred1 = layout_directional_limits(ev, pos, mdl, slip=True, alpha_sf=1.0, compliance=not args.pure_moment)[0]
+        pred_a = layout_directional_limits(ev, pos, mdl, slip=True, compliance=not args.pure_moment)[0]
         prod = ev.product
         # the loading interface's own limits (the gripper's, not the fixture's): the test's peak
         # cannot exceed them; "predicted+grip" is the model's limit capped by them
@@ -125,21 +128,24 @@ def main() -> int:
         paper = PAPER[product]
         print(f"\n## {product}, stage 0, layout " + ", ".join(f"{h['model']}@({h['position'][0]:.3f},"
                                                              f"{h['position'][1]:.3f})" for h in layout["hands"]))
-        print(f"{'dir':4s} {'unit':4s} {'pred a=1':>8s} {'(fails)':>11s} {'pred a=' + format(ev.config.physics.alpha_sf, 'g'):>8s}"
+        print("pred: what the sensor reads at the model's limit (|dF|; |dM| about the sensor origin, "
+              f"object frame {np.round(sensor, 3).tolist()} m); lam: the limit itself (N; N*m about the TCP)")
+        print(f"{'dir':4s} {'unit':4s} {'pred a=1':>8s} {'(fails)':>11s} {'lam':>7s} {'pred a=' + format(ev.config.physics.alpha_sf, 'g'):>8s}"
               f" {'twin':>7s} {'(ends)':>22s} {'paper':>6s} {'twin/paper':>10s}")
         rows = []
         for j, t in enumerate(DIRECTIONAL_TESTS):
             p1, pa = pred1[j], pred_a[j]
+            v1, va = p1.measured_at(sensor), pa.measured_at(sensor)
             tw = twin[t.name] if twin else (float("nan"), "-", None, None)
             ratio = tw[0] / paper[t.name] - 1.0 if twin else float("nan")
             unit = "N" if t.resistance == "F" else "N*m"
             why = f"{p1.check}" + (f" h{layout['hands'][p1.hand]['id']}" if p1.hand is not None else "")
             end = f"{tw[1]}/{tw[2]}" if tw[2] else str(tw[1])
-            print(f"{t.name:4s} {unit:4s} {p1.limit:8.2f} {why:>11s} {pa.limit:8.2f} {tw[0]:7.2f} {end:>22s} "
+            print(f"{t.name:4s} {unit:4s} {v1:8.2f} {why:>11s} {p1.limit:7.2f} {va:8.2f} {tw[0]:7.2f} {end:>22s} "
                   f"{paper[t.name]:6.2f} {ratio * 100:+9.1f}%")
-            rows.append(dict(direction=t.name, unit=unit, predicted=p1.limit, predicted_check=p1.check,
-                             predicted_alpha=pa.limit, twin=tw[0], twin_end=end, paper=paper[t.name],
-                             predicted_push=min(p1.limit, push.get(t.name, float("inf")))))
+            rows.append(dict(direction=t.name, unit=unit, predicted=v1, predicted_check=p1.check,
+                             predicted_limit=p1.limit, predicted_alpha=va, twin=tw[0], twin_end=end,
+                             paper=paper[t.name], predicted_push=min(v1, push.get(t.name, float("inf")))))
         print("translations split into horizontal hypot(|dFx|, |dFy|) and vertical |dFz| (peaks of components):")
         for name, (fx, fy, fz) in PAPER_F_COMPONENTS[product].items():
             line = f"  {name}: paper horizontal {np.hypot(fx, fy):6.2f} N, vertical {fz:6.2f} N"

@@ -251,18 +251,21 @@ def _num(value, spec: str = ".2f") -> str:
 def predicted_limits(product: str, layout: dict) -> dict:
     """The planner model's predicted limit of each directional test at stage 0 for ``layout``
     (``fixture_planner_node.physics.directional_limits``, slip on, physical capacity F_suc as the
-    twin's seals hold): ``{direction: limit}`` in N or N*m; ``{}`` where it cannot be computed (the
-    report then reads n/a: the demo never fails on it)."""
+    twin's seals hold, rotations as turns about the TCP against the hands' compliance), as the F/T
+    sensor under the fixture would read it there (``DirectionalLimit.measured_at``, the cell
+    geometry's sensor): ``{direction: |dF| or |dM|}`` in N or N*m; ``{}`` where it cannot be
+    computed (the report then reads n/a: the demo never fails on it)."""
     try:
         import numpy as np
-        from fixture_planner_node.physics.directional_limits import layout_directional_limits
+        from fixture_planner_node.physics.directional_limits import layout_directional_limits, sensor_point
         from fixture_planner_node.resolve import load_evaluator
 
         ev = load_evaluator(product)
         pos = np.array([h["position"] for h in layout["hands"]], float)
         mdl = [ev.models.index(h["model"]) for h in layout["hands"]]
         lim = layout_directional_limits(ev, pos, mdl, slip=True, alpha_sf=1.0)[0]
-        return {d.direction: d.limit for d in lim}
+        sensor = sensor_point()
+        return {d.direction: d.measured_at(sensor) for d in lim}
     except Exception as exc:  # noqa: BLE001 - a report column, not a reason to fail the demo
         log(f"predicted directional limits not available ({type(exc).__name__}: {exc})")
         return {}
@@ -394,8 +397,8 @@ def write_report(out: Path, product: str, layout: dict, statuses: list, support_
               for s, r in sorted(losses.items())] or ["- support was never lost"]
     pred = predicted_limits(product_ref or product, layout)
     lines += ["", "## Directional peaks: twin beside the paper (Table tab:directional_limits)", "",
-              "Model: the planner's predicted limit at stage 0 (|ΔF| for x/y/z, |ΔM| for a/b/c; "
-              "slip on, capacity F_suc).", "",
+              "Model: the planner's predicted limit at stage 0 as the F/T sensor reads it (|ΔF| for x/y/z, "
+              "|ΔM| about the sensor for a/b/c; slip on, capacity F_suc, rotations about the TCP).", "",
               surface_line(product_ref or product), "",
               "| direction | model limit | twin |ΔF| [N] | paper |ΔF| [N] | twin |ΔM| [N·m] | paper |ΔM| [N·m] "
               "| twin/paper |",

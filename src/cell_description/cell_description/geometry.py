@@ -179,8 +179,12 @@ class CellGeometry:
             raise GeometryError(f"{self.source}: no frame {name!r}; frames: {self.names}")
         return self._world[name].copy()
 
+    def frame_T(self, frame: str, name: str) -> np.ndarray:
+        """(4, 4) pose of frame ``name`` in frame ``frame``."""
+        return inverse(self.world_T(frame)) @ self.world_T(name)
+
     def base_T(self, name: str) -> np.ndarray:
-        return inverse(self.world_T("iiwa_base")) @ self.world_T(name)
+        return self.frame_T("iiwa_base", name)
 
     @property
     def world_T_base(self) -> np.ndarray:

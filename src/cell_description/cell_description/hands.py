@@ -31,6 +31,10 @@ CATALOGUE_FILE = Path(__file__).resolve().parent / "data" / "hands.yaml"
 #: datasheet value: the twin's ``hand_defaults.friction`` in ``cell_twin/data/twin.yaml``).
 DEFAULT_FRICTION = 0.2
 
+#: The optional compliance fields of a row, in the order :attr:`HandModel.compliance` gives them.
+COMPLIANCE_FIELDS = ("axial_stiffness_n_per_m", "lateral_stiffness_n_per_m", "bending_stiffness_nm_per_rad",
+                     "torsional_stiffness_nm_per_rad")
+
 
 class HandModel(BaseModel):
     """One balloon-hand model: suction coverage radius ``r_suc_m``, physical collision radius
@@ -47,6 +51,13 @@ class HandModel(BaseModel):
     #: optional: pad <-> product Coulomb friction (assumed; :data:`DEFAULT_FRICTION` when absent).
     #: The shear a hand carries before it slips is ``mu_s (f_i + F_suc / alpha_sf)``.
     mu_s: Optional[float] = Field(default=None, gt=0, le=2, allow_inf_nan=False)
+    #: optional, ASSUMED: the compliance of balloon + height module (axial and lateral [N/m],
+    #: bending and torsional [N*m/rad]). The twin's pad joints use it; the planner's
+    #: directional limits use it to turn a rotation about the TCP into the wrench the hands feel.
+    axial_stiffness_n_per_m: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False)
+    lateral_stiffness_n_per_m: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False)
+    bending_stiffness_nm_per_rad: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False)
+    torsional_stiffness_nm_per_rad: Optional[float] = Field(default=None, gt=0, allow_inf_nan=False)
 
     @property
     def friction(self) -> float:
@@ -59,10 +70,19 @@ class HandModel(BaseModel):
             raise ValueError(f"r_phy_m ({self.r_phy_m}) must not be smaller than r_suc_m ({self.r_suc_m})")
         return self
 
+    @property
+    def compliance(self) -> Optional[Tuple[float, float, float, float]]:
+        """``(axial, lateral, bending, torsional)`` stiffness, or ``None`` unless the row gives all four."""
+        k = tuple(getattr(self, f) for f in COMPLIANCE_FIELDS)
+        return None if any(v is None for v in k) else tuple(float(v) for v in k)
+
     def values(self) -> Dict[str, float]:
-        """``{r_suc_m, r_phy_m, f_suc_n, t_suc_nm}`` (the row without its name)."""
-        return {"r_suc_m": self.r_suc_m, "r_phy_m": self.r_phy_m, "f_suc_n": self.f_suc_n,
-                "t_suc_nm": self.t_suc_nm}
+        """``{r_suc_m, r_phy_m, f_suc_n, t_suc_nm}`` and the compliance fields the row gives (the
+        row without its name and friction)."""
+        out = {"r_suc_m": self.r_suc_m, "r_phy_m": self.r_phy_m, "f_suc_n": self.f_suc_n,
+               "t_suc_nm": self.t_suc_nm}
+        out.update({f: getattr(self, f) for f in COMPLIANCE_FIELDS if getattr(self, f) is not None})
+        return out
 
 
 class _CatalogueFile(BaseModel):
@@ -116,6 +136,11 @@ class HandCatalogue:
         """The friction of model ``name``; :data:`DEFAULT_FRICTION` for a model not in the
         catalogue (a product's own row) or a row without ``mu_s``."""
         return self[name].friction if name in self else DEFAULT_FRICTION
+
+    def compliance(self, name: str) -> Optional[Tuple[float, float, float, float]]:
+        """:attr:`HandModel.compliance` of model ``name``; ``None`` for a model not in the
+        catalogue or a row without all four stiffnesses."""
+        return self[name].compliance if name in self else None
 
 
 def load_hand_catalogue(path: Union[None, str, Path] = None) -> HandCatalogue:

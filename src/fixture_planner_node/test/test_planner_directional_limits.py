@@ -164,3 +164,84 @@ def test_the_products_surface_friction_is_the_models_slip_friction(make_product,
         limits[mu] = lim["x-p"].limit
         assert limits[mu] == pytest.approx(mu * (1.0 * G0 + 3 * 57.0), rel=1e-3)
     assert limits[0.5] / limits[0.2] == pytest.approx(2.5, rel=1e-3)
+
+
+K_AX, K_LAT, K_BEND, K_TORS = 5000.0, 3000.0, 1.0, 0.65
+COMPLIANCE = np.tile([K_AX, K_LAT, K_BEND, K_TORS], (3, 1))
+LINE = np.array([[-0.05, 0.0, 0.0], [0.0, 0.0, 0.0], [0.05, 0.0, 0.0]])   # three hands on the x axis
+
+
+def test_a_turn_about_a_horizontal_axis_above_the_pads_drags_them_sideways():
+    """Turn about x through a TCP h above three pads on the x axis: each pad moves theta h along
+    +y and its disc tilts by theta, so per hand the balloon pushes back k_lat h theta and the disc
+    k_bend theta. The tool's load per N*m about the TCP: force 3 k_lat h / (3 k_lat h^2 + 3 k_bend)
+    along +y, no axial force (the pads lie on the axis' vertical plane)."""
+    h = 0.04
+    force, moment = dl.rotation_load((1.0, 0.0, 0.0), np.array([0.0, 0.0, h]), LINE, np.ones(3, bool), COMPLIANCE)
+    assert moment == pytest.approx([1.0, 0.0, 0.0], abs=1e-12)
+    assert force == pytest.approx([0.0, K_LAT * h / (K_LAT * h * h + K_BEND), 0.0], rel=1e-12, abs=1e-12)
+    # about z through a TCP above the middle pad: the outer pads are dragged along -y and +y
+    # (their forces cancel), the torsion adds k_tors per hand
+    force, moment = dl.rotation_load((0.0, 0.0, 1.0), np.array([0.0, 0.0, h]), LINE, np.ones(3, bool), COMPLIANCE)
+    assert force == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)
+    with pytest.raises(ValueError, match="no active hand"):
+        dl.rotation_load((1.0, 0.0, 0.0), np.zeros(3), LINE, np.zeros(3, bool), COMPLIANCE)
+
+
+def _line_limits(**kw):
+    args = dict(mass=MASS, g0=G0, d_g=(0.0, 0.0, -1.0), cog=np.zeros(3), grip=np.array([0.0, 0.0, 0.04]),
+                positions=LINE, active=np.ones(3, bool), r_suc=np.full(3, R_SUC), f_cap=np.full(3, F_CAP),
+                t_cap=np.full(3, T_CAP), mu=np.full(3, MU), directions=("c-p", "x-p"))
+    args.update(kw)
+    return {d.direction: d for d in dl.directional_limits(**args)}
+
+
+def test_with_compliance_a_roll_above_collinear_pads_ends_in_slip_not_in_tension():
+    """The shaver's case: hands almost on one line, the tool turns the product about that line
+    from 40 mm above. As a pure moment the roll must be carried by the discs (bending/tension at
+    about sum (f_i + F_cap) R); as a turn about the TCP most of it is the lateral drag on the
+    pads' lever, and the product slips when that drag reaches the shear capacity
+    mu (M g + 3 F_cap), the same capacity a sideways push (x-p at the CoG height) meets."""
+    pure = _line_limits()["c-p"]
+    assert pure.check in ("bending", "tension")
+    assert pure.force == (0.0, 0.0, 0.0) and pure.moment[0] == pytest.approx(pure.limit)
+    turn = _line_limits(compliance=COMPLIANCE, grip=np.array([0.0, 0.0, 0.04]))["c-p"]
+    assert turn.check == "slip"
+    cap = MU * (MASS * G0 + 3 * F_CAP)
+    assert math.hypot(turn.force[0], turn.force[1]) == pytest.approx(cap, rel=1e-6)
+    assert turn.moment[0] == pytest.approx(turn.limit)
+    # a sensor 0.2 m below the pads reads the drag on its 0.24 m lever as well, against the
+    # turn: M_x = lam - F_y 0.24 m
+    below = np.array([0.0, 0.0, -0.2])
+    assert turn.measured_at(below) == pytest.approx(abs(turn.limit - cap * 0.24), rel=1e-6)
+    # a translation reads the same anywhere; without compliance the sensor reads the moment alone
+    push = _line_limits(compliance=COMPLIANCE)["x-p"]
+    assert push.measured_at(below) == pytest.approx(push.limit) == pytest.approx(push.measured_at(np.zeros(3)))
+    assert pure.measured_at(below) == pytest.approx(pure.limit)
+
+
+def test_layout_limits_use_the_catalogue_compliance_where_every_model_has_it(evaluators):
+    ev = evaluators.get("shaver")
+    pos = [[0.090, -0.006, 0.0], [0.022, 0.001, 0.0], [0.142, 0.007, 0.006]]
+    mdl = [ev.models.index(m) for m in ("SGB20", "SGB40", "SGB20")]
+    turn = {d.direction: d for d in dl.layout_directional_limits(ev, pos, mdl, alpha_sf=1.0)[0]}
+    pure = {d.direction: d for d in dl.layout_directional_limits(ev, pos, mdl, alpha_sf=1.0, compliance=False)[0]}
+    for d in ("x-p", "y-n", "z-p"):                 # translations do not depend on it
+        assert turn[d].limit == pytest.approx(pure[d].limit)
+    for d in ("b-p", "c-p", "c-n"):                 # a turn about a horizontal axis pulls sideways
+        assert np.linalg.norm(turn[d].force) > 1.0 and pure[d].force == (0.0, 0.0, 0.0)
+    assert np.linalg.norm(dl.sensor_point()) > 0.1  # the packaged cell's sensor is under the fixture
+
+
+def test_the_catalogue_compliance_is_one_place_for_the_planner_and_the_twin(tmp_path):
+    from cell_description.hands import load_hand_catalogue
+
+    cat = hand_catalogue()
+    assert cat.compliance("SGB40") == (10000.0, 6000.0, 3.0, 1.35)
+    assert cat.compliance("MY_OWN_HAND") is None
+    p = tmp_path / "hands.yaml"
+    p.write_text("models:\n  - {name: X, r_suc_m: 0.01, r_phy_m: 0.02, f_suc_n: 10, t_suc_nm: 0.1,"
+                 " axial_stiffness_n_per_m: 100}\n")
+    part = load_hand_catalogue(p)["X"]
+    assert part.compliance is None                  # all four or none
+    assert part.values()["axial_stiffness_n_per_m"] == 100

@@ -60,12 +60,9 @@ hand_defaults:                 # used by every model unless the model overrides 
   lateral_travel_m: 0.015
   tilt_travel_rad: 0.5
 
-models:                        # per catalogue model; the datasheet values are the catalogue's
-  SGB10: {axial_stiffness_n_per_m: 3000.0, lateral_stiffness_n_per_m: 1800.0,
-          torsional_stiffness_nm_per_rad: 0.35, bending_stiffness_nm_per_rad: 0.5, pad_mass_kg: 0.02}
-  SGB20: {axial_stiffness_n_per_m: 5000.0, lateral_stiffness_n_per_m: 3000.0,
-          torsional_stiffness_nm_per_rad: 0.65, bending_stiffness_nm_per_rad: 1.0, pad_mass_kg: 0.03}
-  SGB30: {axial_stiffness_n_per_m: 8000.0, lateral_stiffness_n_per_m: 5000.0,
-          torsional_stiffness_nm_per_rad: 1.0, bending_stiffness_nm_per_rad: 2.0, pad_mass_kg: 0.05}
-  SGB40: {axial_stiffness_n_per_m: 10000.0, lateral_stiffness_n_per_m: 6000.0,
-          torsional_stiffness_nm_per_rad: 1.35, bending_stiffness_nm_per_rad: 3.0, pad_mass_kg: 0.07}
+models:                        # per catalogue model: pad masses; the datasheet values and the assumed
+                               # compliance (stiffnesses) are the catalogue's (cell_description hands.yaml)
+  SGB10: {pad_mass_kg: 0.02}
+  SGB20: {pad_mass_kg: 0.03}
+  SGB30: {pad_mass_kg: 0.05}
+  SGB40: {pad_mass_kg: 0.07}
