@@ -67,7 +67,23 @@ HARD = {
                                None, None),
     "hard_weak_hand_cog_y+25": (f"hand {WEAK_HAND} at 10 % of its suction and CoG 25 mm +y", _cog(0, 25), None,
                                 {WEAK_HAND: {"force_factor": 0.1, "torque_factor": 0.1}}),
+    "hard_two_weak_hands": ("hands 2 and 3 at 10 % of their suction", None, None,
+                            {2: {"force_factor": 0.1, "torque_factor": 0.1},
+                             3: {"force_factor": 0.1, "torque_factor": 0.1}}),
+    "hard_weak_hand_3_5pct": ("hand 3 at 5 % of its suction", None, None,
+                              {3: {"force_factor": 0.05, "torque_factor": 0.05}}),
+    "hard_late_cog_x-40_mass+40": ("from stage 1 on: +40 % mass and CoG 40 mm -x (stage 0 as its file)",
+                                   {"mass_scale": 1.4, **_cog(-40, 0)}, None, None),
+    "hard_late_cog_y-30_mass+40": ("from stage 1 on: +40 % mass and CoG 30 mm -y (stage 0 as its file)",
+                                   {"mass_scale": 1.4, **_cog(0, -30)}, None, None),
 }
+#: scenarios whose stage override starts at stage 1 (stage 0 is what its file says)
+LATE = {n for n in HARD if n.startswith("hard_late_")}
+#: products placed on hands that stand on one line (the shaver's three SGB20 along x, y within
+#: 2 mm): the twin puts stage 0 on the pads before the first vacuum, and a CoG off that line tips
+#: it there, before anything can weigh it (cog_y-10 did). Their CoG offsets across the line (y)
+#: start at stage 1, which is placed with the vacuum on; along the line (x) they start at stage 0.
+ACROSS_THE_LINE_FROM_STAGE_1 = {"shaver"}
 
 
 def scenario_file(product, name: str, folder: Path) -> Path:
@@ -77,14 +93,18 @@ def scenario_file(product, name: str, folder: Path) -> Path:
     what, stage_ov, comp_ov, hands = {**SCENARIOS, **HARD}[name]
     data = {"format_version": 1, "name": f"{product.name}_{name}", "product": product.name, "description": what}
     if stage_ov:
-        mass_ok = [st for i, st in enumerate(product.stages)]
-        data["stages"] = {i: dict(stage_ov) for i in range(len(mass_ok))}
+        first = 1 if name in LATE else 0
+        data["stages"] = {i: dict(stage_ov) for i in range(first, product.n_stages)}
+        cog = stage_ov.get("cog_offset_m")
+        if first == 0 and cog and cog[1] and product.name in ACROSS_THE_LINE_FROM_STAGE_1:
+            data["stages"][0]["cog_offset_m"] = [cog[0], 0.0, cog[2]]
+            data["description"] = f"{what} (the y part from stage 1 on: placed on hands along one line)"
         if "mass_scale" in stage_ov and stage_ov["mass_scale"] < 1:
             # a lighter stage must stay heavier than the component its removal takes away
             for i in range(product.n_stages - 1):
                 removes = any(op.kind == COMPONENT_REMOVAL for op in product.stages[i].operations)
                 comp = product.stages[i].mass - product.stages[i + 1].mass
-                if removes and product.stages[i].mass * stage_ov["mass_scale"] <= comp * 1.05:
+                if i in data["stages"] and removes and product.stages[i].mass * stage_ov["mass_scale"] <= comp * 1.05:
                     data["stages"][i]["mass_scale"] = round(comp * 1.2 / product.stages[i].mass, 3)
     if comp_ov:
         removals = [op for st in product.stages for op in st.operations if op.kind == COMPONENT_REMOVAL]
@@ -142,6 +162,9 @@ def metrics(summary: dict) -> dict:
                     for h in grp.split(",") if h.strip()})
     models = sorted({int(h) for msg in repairs for grp in re.findall(r"hands \[([\d, ]*)\] change model", msg)
                      for h in grp.split(",") if h.strip()})
+    # the planner's reason names the change set: "repaired (retract 2, move 1; cost 3)"
+    retracted = sorted({int(h) for msg in repairs for grp in re.findall(r"repaired \(retract ([\d+]+)", msg)
+                        for h in grp.split("+") if h})
     times = [float(x) for msg in repairs for x in re.findall(r"repair applied in ([\d.]+) s", msg)]
     try:
         windows = directional_windows(Path(summary["bag"]))
@@ -163,6 +186,7 @@ def metrics(summary: dict) -> dict:
     return {"failed_seal": len(seal),"mass_err_pct": max(mass_err, key=abs) if mass_err else None,
             "cog_err_mm": max(cog_err) if cog_err else None, "refused": refused,
             "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved, "models_changed": models,
+            "retracted": retracted,
             "repair_s": sum(times) if times else None, "losses_outside": len(outside),
             "losses_outside_stages": sorted({e["stage"] for e in outside}),
             "failed_trials": sum(s["failed"] for s in finals.values()),
@@ -198,6 +222,7 @@ def _fmt(v, spec=".1f"):
 def _hands(r: dict) -> str:
     parts = [f"moved {r['hands_moved']}"] if r.get("hands_moved") else []
     parts += [f"model {r['models_changed']}"] if r.get("models_changed") else []
+    parts += [f"retracted {r['retracted']}"] if r.get("retracted") else []
     return ", ".join(parts) or "-"
 
 

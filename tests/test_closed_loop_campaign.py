@@ -32,6 +32,25 @@ def test_every_campaign_scenario_is_valid_and_changes_the_truth(tmp_path, produc
         if name.startswith("cog_"):
             offsets.append(off)
     assert min(offsets) == pytest.approx(5, abs=0.1) and max(offsets) > 25
+    for name in closed_loop.HARD:                          # the harder ones are valid too
+        check_for_product(load_scenario(closed_loop.scenario_file(prod, name, tmp_path)), prod)
+
+
+def test_the_shaver_gets_its_cross_line_offsets_once_the_vacuum_is_on(tmp_path):
+    # the shaver stands on three hands along x: stage 0 (placed before the first vacuum) keeps the
+    # x part of an offset, the later stages (placed with the vacuum on) get all of it
+    prod = load_product("shaver")
+    t = truth_table(load_scenario(closed_loop.scenario_file(prod, "cog_xy-25", tmp_path)), prod)
+    offs = [r["cog_offset_m"] for r in t["stages"]]
+    assert offs[0][0] == pytest.approx(-0.0177) and offs[0][1] == pytest.approx(0.0, abs=1e-9)
+    assert all(o[1] == pytest.approx(-0.0177) for o in offs[1:])
+    sd = load_product("screwdriver")
+    t = truth_table(load_scenario(closed_loop.scenario_file(sd, "cog_xy-25", tmp_path)), sd)
+    assert t["stages"][0]["cog_offset_m"][1] == pytest.approx(-0.0177)
+    # a late scenario leaves stage 0 as its file says
+    t = truth_table(load_scenario(closed_loop.scenario_file(sd, "hard_late_cog_x-40_mass+40", tmp_path)), sd)
+    assert t["stages"][0]["mass_change"] == pytest.approx(0.0) and t["stages"][0]["cog_offset_m"][0] == 0.0
+    assert t["stages"][1]["mass_change"] == pytest.approx(0.4) and t["stages"][1]["cog_offset_m"][0] == pytest.approx(-0.04)
 
 
 def test_a_runs_figures_from_its_summary(tmp_path):
@@ -44,6 +63,9 @@ def test_a_runs_figures_from_its_summary(tmp_path):
         "statuses": [
             {"stage": 0, "state": "running", "done": 0, "total": 5, "failed": 0,
              "message": "stage 0: repaired (hands [3] move, hands [2] change model; stage 0 tips); repair applied in 21.5 s (hold 2.0 s)"},
+            {"stage": 0, "state": "running", "done": 0, "total": 5, "failed": 0,
+             "message": "stage 1: repaired (hands [1] move; repaired (retract 2, move 1; cost 3): feasible at stages 1..3); "
+                        "repair applied in 1.5 s (hold 1.0 s)"},
             {"stage": 0, "state": "running", "done": 1, "total": 5, "failed": 1,
              "message": "tightening #0: failed: fixture_fault: vacuum_lost (hand 2): hand 2 lost vacuum"},
             {"stage": 0, "state": "running", "done": 2, "total": 5, "failed": 1,
@@ -56,9 +78,10 @@ def test_a_runs_figures_from_its_summary(tmp_path):
     m = closed_loop.metrics(summary)
     assert m["mass_err_pct"] == pytest.approx(1.0) and m["cog_err_mm"] == pytest.approx(5.0)
     assert m["refused"] == 1 and m["repaired"] and m["stopped"] == 1
-    assert m["hands_moved"] == [3] and m["models_changed"] == [2] and m["repair_s"] == pytest.approx(21.5)
+    assert m["hands_moved"] == [1, 3] and m["models_changed"] == [2] and m["repair_s"] == pytest.approx(23.0)
+    assert m["retracted"] == [2]
     assert m["losses_outside"] == 2 and m["failed_trials"] == 1 and m["stages_failed"] == [1]
     assert m["failed_seal"] == 1                       # the tightening's, not the directional test's
     text = closed_loop.table([{"product": "p", "scenario": "s", "mode": "closed", "rc": 0, "wall_s": 60.0, **m}],
                              partial=True, load="load average: 1.0")
-    assert text.startswith("Partial campaign: 1 runs") and "| p | s | closed | +1.0 % | 5.0 | yes | moved [3], model [2] | 21.5 |" in text
+    assert text.startswith("Partial campaign: 1 runs") and "| p | s | closed | +1.0 % | 5.0 | yes | moved [1, 3], model [2], retracted [2] | 23.0 |" in text
