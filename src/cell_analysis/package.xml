@@ -9,6 +9,7 @@
 
   <exec_depend>cell_bag</exec_depend>
   <exec_depend>cell_description</exec_depend>
+  <exec_depend>ft_sensor_node</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -18,6 +18,12 @@ static weighing:
 - ``no_baseline``: no empty-fixture baseline to weigh against;
 - ``too_few_samples``: fewer than ``min_samples`` finite samples;
 - ``tool_active``: the arm ran an operation during the window (its own report, or a trial marker);
+- ``saturated``: a sample of some axis lies at or near the end of the sensor's measuring range
+  (:class:`SensorRange`, within ``saturation_margin`` of its span): beyond its range the sensor
+  reads its limit, so the mean no longer measures the load (a CoG from a clipped moment is off by
+  the clipped part over the weight). The range is the sensor's, given by its consumer: the
+  ``ft_sensor`` node reports it in its diagnostics (``range_min``, ``range_max``, tare applied),
+  which the sequencer follows and a bag records; nothing here knows a sensor model;
 - ``not_stationary``: an axis spreads (standard deviation) or drifts (mean of the last third less
   the mean of the first third) beyond its threshold;
 - ``tool_contact``: the wrench is not a weight: gravity has no horizontal force and no moment
@@ -52,7 +58,8 @@ from .errors import CellAnalysisError
 NAN = float("nan")
 
 #: every reason code an estimate can be refused with (PayloadEstimate.reason starts with one)
-REASONS = ("no_baseline", "too_few_samples", "tool_active", "not_stationary", "tool_contact", "no_load")
+REASONS = ("no_baseline", "too_few_samples", "tool_active", "saturated", "not_stationary", "tool_contact",
+           "no_load")
 #: the fault a stage stops with when its identified mass is implausible
 IMPLAUSIBLE_MASS = "implausible_mass"
 
@@ -75,6 +82,10 @@ class IdentificationConfig:
     max_lateral_force_n: float = 0.30      # |F across the vertical|: a weight has none
     max_vertical_torque_nm: float = 0.030  # |M about the vertical|: a weight has none
     min_weight_n: float = 0.05             # lighter: no_load (no CoG from a vanishing weight)
+    # a sample within this fraction of an axis's span (high - low) of either end of the sensor's
+    # range is taken as saturated: 1 % is 0.1 N*m on the DynPick's +-5 N*m, 50 times its noise,
+    # and keeps the window off the last percent of the ADC, where a real gauge is no longer linear
+    saturation_margin: float = 0.01
     gravity_m_s2: float = 9.81
 
     def __post_init__(self):
@@ -82,6 +93,9 @@ class IdentificationConfig:
             v = getattr(self, f.name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise IdentificationError(f"identification config: {f.name} = {v!r}: must be a finite number > 0")
+        if not self.saturation_margin < 0.5:
+            raise IdentificationError(f"identification config: saturation_margin = {self.saturation_margin!r}: "
+                                      "a fraction of the range's span, must be < 0.5")
 
 
 @dataclass(frozen=True)
@@ -97,6 +111,70 @@ class Baseline:
         if w.shape != (6,) or not np.all(np.isfinite(w)):
             raise IdentificationError(f"baseline wrench = {self.wrench!r}: must be 6 finite numbers")
         object.__setattr__(self, "wrench", w)
+
+
+_AXES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+
+@dataclass(frozen=True)
+class SensorRange:
+    """The lowest and highest wrench the F/T sensor can report, per axis ``[Fx, Fy, Fz, Mx, My,
+    Mz]`` (N, N*m, sensor frame, as its stream carries them: a software tare shifts them), and
+    where that came from (``source``, named in a refusal)."""
+
+    low: np.ndarray
+    high: np.ndarray
+    source: str = ""
+
+    def __post_init__(self):
+        lo = np.asarray(self.low, float).reshape(-1)
+        hi = np.asarray(self.high, float).reshape(-1)
+        if lo.shape != (6,) or hi.shape != (6,) or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise IdentificationError(f"sensor range {self.source or ''}: low = {self.low!r}, high = {self.high!r}: "
+                                      "each must be 6 finite numbers")
+        if not np.all(hi > lo):
+            axis = _AXES[int(np.argmin(hi - lo))]
+            raise IdentificationError(f"sensor range {self.source or ''}: {axis}: high must exceed low "
+                                      f"(low {list(lo)}, high {list(hi)})")
+        object.__setattr__(self, "low", lo)
+        object.__setattr__(self, "high", hi)
+
+    @classmethod
+    def from_text(cls, low: str, high: str, source: str = "") -> "SensorRange":
+        """From two comma-separated lists of six numbers (the ``ft_sensor`` node's diagnostics
+        values ``range_min``, ``range_max``)."""
+        try:
+            lo = [float(v) for v in str(low).split(",")]
+            hi = [float(v) for v in str(high).split(",")]
+        except ValueError:
+            raise IdentificationError(f"sensor range {source}: range_min = {low!r}, range_max = {high!r}: "
+                                      "expected 6 comma-separated numbers each") from None
+        return cls(np.array(lo), np.array(hi), source)
+
+
+def saturation(samples, sensor_range: Optional[SensorRange],
+               config: IdentificationConfig = IdentificationConfig()) -> str:
+    """Why ``samples`` (n x 6) are not a measurement because the sensor saturates ('' when they
+    are, or when no range is given): the first axis with a sample at or within
+    ``config.saturation_margin`` of the span from either end of ``sensor_range``."""
+    if sensor_range is None:
+        return ""
+    w = _as_samples(samples)
+    if not len(w):
+        return ""
+    margin = config.saturation_margin * (sensor_range.high - sensor_range.low)
+    low_hit = w <= sensor_range.low + margin
+    high_hit = w >= sensor_range.high - margin
+    for i, name in enumerate(_AXES):
+        unit = "N" if i < 3 else "N*m"
+        for hit, limit, value in ((low_hit[:, i], sensor_range.low[i], w[:, i].min()),
+                                  (high_hit[:, i], sensor_range.high[i], w[:, i].max())):
+            if hit.any():
+                where = f" ({sensor_range.source})" if sensor_range.source else ""
+                return (f"saturated: {name} reads {value:.4g} {unit} in {int(hit.sum())} of {len(w)} samples, "
+                        f"within {margin[i]:.3g} {unit} of the sensor's limit {limit:.4g} {unit} "
+                        f"(range {sensor_range.low[i]:.4g}..{sensor_range.high[i]:.4g} {unit}{where})")
+    return ""
 
 
 @dataclass(frozen=True)
@@ -210,14 +288,16 @@ def stationarity(samples, config: IdentificationConfig = IdentificationConfig())
 
 
 def measure_baseline(samples, config: IdentificationConfig = IdentificationConfig(),
-                     stamp_ns: int = 0) -> Baseline:
+                     stamp_ns: int = 0, sensor_range: Optional[SensorRange] = None) -> Baseline:
     """The empty fixture's baseline from a window of samples (their mean).
 
     Raises:
-        IdentificationError: the window is too short or not stationary (the reason named).
+        IdentificationError: the window is too short, saturated (``sensor_range`` given) or not
+            stationary (the reason named).
     """
     w = _as_samples(samples)
-    why = stationarity(w, config)
+    why = saturation(w, sensor_range, config) if len(w) >= config.min_samples else ""
+    why = why or stationarity(w, config)
     if why:
         raise IdentificationError(f"empty-fixture baseline refused: {why}")
     return Baseline(w.mean(axis=0), len(w), stamp_ns)
@@ -244,7 +324,8 @@ def estimate_payload(samples, baseline: Optional[Baseline], sensor_T_object, *, 
                      up_sensor=(0.0, 0.0, 1.0), file_mass_kg: float = NAN,
                      file_cog_m: Sequence[float] = (NAN, NAN, NAN), tool_active: bool = False,
                      config: IdentificationConfig = IdentificationConfig(),
-                     window_start_ns: int = 0, window_end_ns: int = 0, obj: str = "") -> PayloadEstimate:
+                     window_start_ns: int = 0, window_end_ns: int = 0, obj: str = "",
+                     sensor_range: Optional[SensorRange] = None) -> PayloadEstimate:
     """Mass and CoG of the held product from a window of F/T samples.
 
     Args:
@@ -258,6 +339,8 @@ def estimate_payload(samples, baseline: Optional[Baseline], sensor_T_object, *, 
         tool_active: the arm reported an operation (or a trial was active) during the window.
         config: the thresholds.
         window_start_ns, window_end_ns, obj: carried into the estimate.
+        sensor_range: the sensor's measuring range as its stream reports it (None: not checked,
+            and a saturated window cannot be told from a load).
 
     Returns:
         An accepted estimate, or a refused one whose ``reason`` names why (never raises for a
@@ -275,8 +358,8 @@ def estimate_payload(samples, baseline: Optional[Baseline], sensor_T_object, *, 
     common = dict(stage=int(stage), sample_count=len(w), file_mass_kg=float(file_mass_kg), file_cog_m=file_cog,
                   window_start_ns=int(window_start_ns), window_end_ns=int(window_end_ns), object=obj)
 
-    def refused(reason: str) -> PayloadEstimate:
-        return PayloadEstimate(accepted=False, reason=reason, **common)
+    def refused(reason: str, **reached) -> PayloadEstimate:
+        return PayloadEstimate(accepted=False, reason=reason, **reached, **common)
 
     if baseline is None:
         return refused("no_baseline: no empty-fixture baseline was taken (the wrench with the layout "
@@ -285,7 +368,7 @@ def estimate_payload(samples, baseline: Optional[Baseline], sensor_T_object, *, 
         return refused(f"too_few_samples: {len(w)} finite samples, need {config.min_samples}")
     if tool_active:
         return refused("tool_active: the arm ran an operation during the window")
-    why = stationarity(w, config)
+    why = saturation(w, sensor_range, config) or stationarity(w, config)
     if why:
         return refused(why)
     d = w - baseline.wrench
@@ -300,9 +383,12 @@ def estimate_payload(samples, baseline: Optional[Baseline], sensor_T_object, *, 
     if vertical > config.max_vertical_torque_nm:
         return refused(f"tool_contact: moment about the vertical {vertical:.3g} N*m (a weight has none), "
                        f"limit {config.max_vertical_torque_nm:g} N*m")
-    if W < config.min_weight_n:
-        return refused(f"no_load: weight {W:.3g} N above the baseline, need {config.min_weight_n:g} N")
     g = config.gravity_m_s2
+    if W < config.min_weight_n:
+        # the mass it came to stays in the estimate: at a stage's start a product that weighs
+        # nothing (or less than the empty fixture) is implausible, not merely unweighed
+        return refused(f"no_load: weight {W:.3g} N above the baseline, need {config.min_weight_n:g} N",
+                       mass_kg=W / g)
     sol = _solve(mean, up, R, t, file_cog[2], g)
     # standard error of the mean, propagated linearly (numerical Jacobian: exact enough, and the
     # axes' correlations come with the covariance)
@@ -345,16 +431,18 @@ def chain_removed(estimates: Iterable[PayloadEstimate]) -> List[PayloadEstimate]
 
 
 def plausibility_fault(estimate: PayloadEstimate, factor: float) -> str:
-    """``"implausible_mass: ..."`` when an accepted estimate's mass is <= 0 or off the file's by
-    more than ``factor`` either way (more than ``factor`` times, or less than 1 / ``factor``
-    of it); '' otherwise (a refused estimate has no mass to judge)."""
+    """``"implausible_mass: ..."`` when an estimate's mass is <= 0 or off the file's by more than
+    ``factor`` either way (more than ``factor`` times, or less than 1 / ``factor`` of it); ''
+    otherwise. Judged: accepted estimates, and ``no_load`` refusals (the product weighs next to
+    nothing or less than the empty fixture: its mass is kept); any other refusal has no mass."""
     if not (factor > 1.0 and math.isfinite(factor)):
         raise IdentificationError(f"mass factor = {factor!r}: must be a finite number > 1")
-    if not estimate.accepted:
-        return ""
     m, f = estimate.mass_kg, estimate.file_mass_kg
+    if not (estimate.accepted or (estimate.code == "no_load" and math.isfinite(m))):
+        return ""
     if not m > 0:
-        return f"{IMPLAUSIBLE_MASS}: stage {estimate.stage} weighs {m:.3g} kg (<= 0)"
+        return (f"{IMPLAUSIBLE_MASS}: stage {estimate.stage} weighs {m:.3g} kg (<= 0"
+                + ("" if estimate.accepted else ": no heavier than the empty-fixture baseline") + ")")
     if math.isfinite(f) and f > 0 and not f / factor <= m <= f * factor:
         return (f"{IMPLAUSIBLE_MASS}: stage {estimate.stage} weighs {m:.3g} kg, the file says {f:.3g} kg "
                 f"(more than {factor:g} times off)")
@@ -398,6 +486,6 @@ def up_in_sensor(cell_geometry) -> np.ndarray:
 
 
 __all__ = ["REASONS", "IMPLAUSIBLE_MASS", "IdentificationError", "IdentificationConfig", "Baseline",
-           "PayloadEstimate", "stationarity", "measure_baseline", "estimate_payload", "removed_mass",
+           "SensorRange", "PayloadEstimate", "saturation", "stationarity", "measure_baseline", "estimate_payload", "removed_mass",
            "with_removed", "chain_removed", "plausibility_fault", "weak_hands", "repair_input",
            "sensor_T_object", "up_in_sensor"]

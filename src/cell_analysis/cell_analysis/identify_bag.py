@@ -3,7 +3,13 @@
 What a bag gives (all read with :mod:`cell_bag.reader`, decoded from the bag's own schemas):
 the wrench (``/ft_sensor/wrench``), the trial markers (``/cell/trial``), the sequencer's stage
 statuses (``/cell/stage_status``), its online estimates (``/cell/payload_estimate``), the
-empty-fixture baseline (``/cell/ft_baseline``) and the fixture's faults (``/fixture/fault``).
+empty-fixture baseline (``/cell/ft_baseline``: each window is weighed against the latest one
+before it, so a baseline taken again after a repair counts from then on), the fixture's faults
+(``/fixture/fault``) and the F/T sensor's measuring range (``/diagnostics``: the ``ft_sensor``
+node's ``range_min``, ``range_max``, tare applied; the latest before each window). A bag without
+that range (recorded before the node reported it) is checked against the DynPick's range at its
+default sensitivities (``ft_sensor_node``'s emulator, no tare), or the range given, and says so in
+a note. A window at or near either end of the range is refused ``saturated``.
 
 Windows: where the bag holds the sequencer's estimates, each one's own window (its
 ``window_start`` .. ``window_end``) is weighed again from the raw samples. Elsewhere (a bag recorded
@@ -26,8 +32,9 @@ from cell_bag import reader as bag_reader
 from cell_description import topics
 
 from .errors import BagError
-from .identification import (Baseline, IdentificationConfig, PayloadEstimate, chain_removed, estimate_payload,
-                             repair_input, sensor_T_object, up_in_sensor, weak_hands)
+from .identification import (Baseline, IdentificationConfig, IdentificationError, PayloadEstimate, SensorRange,
+                             chain_removed, estimate_payload, repair_input, sensor_T_object, up_in_sensor,
+                             weak_hands)
 
 WRENCH = topics.absolute(topics.FT_WRENCH)
 TRIAL = topics.absolute(topics.CELL_TRIAL)
@@ -35,6 +42,7 @@ STATUS = topics.absolute(topics.CELL_STAGE_STATUS)
 ESTIMATE = topics.absolute(topics.CELL_PAYLOAD_ESTIMATE)
 BASELINE = topics.absolute(topics.CELL_FT_BASELINE)
 FAULT = topics.absolute(topics.FIXTURE_FAULT)
+DIAGNOSTICS = topics.absolute(topics.DIAGNOSTICS)
 _NS = 1_000_000_000
 
 
@@ -60,6 +68,7 @@ class BagContents:
     online: List[object]                                  # decoded PayloadEstimate messages
     vacuum_losses: List[Tuple[int, int]]                  # (stamp, hand id)
     objects: List[str]
+    ranges: List[Tuple[int, SensorRange]] = field(default_factory=list)   # the sensor's, as reported
 
 
 def read_contents(path) -> BagContents:
@@ -70,7 +79,7 @@ def read_contents(path) -> BagContents:
             markers, stage statuses nor estimates).
     """
     source = str(path)
-    wanted = (WRENCH, TRIAL, STATUS, ESTIMATE, BASELINE, FAULT)
+    wanted = (WRENCH, TRIAL, STATUS, ESTIMATE, BASELINE, FAULT, DIAGNOSTICS)
     stamps: List[int] = []
     rows: List[Tuple[float, ...]] = []
     c = BagContents(source, np.zeros(0, np.int64), np.zeros((0, 6)), [], [], [], [], [], [])
@@ -97,6 +106,16 @@ def read_contents(path) -> BagContents:
             elif t == FAULT:
                 if msg.active and str(msg.code) == "vacuum_lost":
                     c.vacuum_losses.append((_stamp(msg, raw.log_time_ns), int(msg.hand_id)))
+            elif t == DIAGNOSTICS:
+                for status in msg.status:
+                    values = {str(kv.key): str(kv.value) for kv in status.values}
+                    if values.get("range_min") and values.get("range_max"):
+                        try:
+                            rng = SensorRange.from_text(values["range_min"], values["range_max"],
+                                                        f"{status.name} diagnostics in the bag")
+                        except IdentificationError:
+                            continue            # a malformed report: the next one will do
+                        c.ranges.append((_stamp(msg, raw.log_time_ns), rng))
     except bag_errors.BagError as exc:
         raise BagError(exc.path, exc.reason, exc.topic) from None
     if not rows:
@@ -107,6 +126,7 @@ def read_contents(path) -> BagContents:
     order = np.argsort(np.asarray(stamps, np.int64), kind="stable")
     c.stamps_ns = np.asarray(stamps, np.int64)[order]
     c.wrench = np.asarray(rows, float).reshape(-1, 6)[order]
+    c.ranges.sort(key=lambda r: r[0])
     c.markers.sort(key=lambda m: m[0])
     c.statuses.sort(key=lambda s: s[0])
     return c
@@ -183,8 +203,19 @@ def _from_msg(m) -> PayloadEstimate:
                            object=str(m.object))
 
 
+def dynpick_default_range() -> SensorRange:
+    """The DynPick's measuring range at the emulator's default sensitivities, no tare (from
+    ``ft_sensor_node``, which knows the sensor: 14-bit counts about 8192)."""
+    from ft_sensor_node.dynpick_protocol import measuring_range
+    from ft_sensor_node.sim.dynpick_emulator import DEFAULT_SENSITIVITIES
+
+    low, high = measuring_range(DEFAULT_SENSITIVITIES)
+    return SensorRange(low, high, "the DynPick's default sensitivities, no tare")
+
+
 def identify_bag(path, *, product=None, cell_geometry=None, baseline: Optional[Sequence[float]] = None,
-                 config: IdentificationConfig = IdentificationConfig(), window_s: float = 1.0) -> BagIdentification:
+                 config: IdentificationConfig = IdentificationConfig(), window_s: float = 1.0,
+                 sensor_range: Optional[SensorRange] = None) -> BagIdentification:
     """Every stage's mass and CoG from one bag.
 
     Args:
@@ -194,6 +225,8 @@ def identify_bag(path, *, product=None, cell_geometry=None, baseline: Optional[S
         cell_geometry: a ``cell_description`` CellGeometry (default: the package's).
         baseline: the empty fixture's wrench, 6 numbers (default: the bag's ``/cell/ft_baseline``).
         config, window_s: thresholds and the length of a searched window [s].
+        sensor_range: the F/T sensor's measuring range (default: the bag's ``/diagnostics``,
+            else :func:`dynpick_default_range`, noted).
 
     Raises:
         BagError: see :func:`read_contents`; no baseline in the bag and none given; a product
@@ -221,11 +254,20 @@ def identify_bag(path, *, product=None, cell_geometry=None, baseline: Optional[S
     else:
         raise BagError(c.source, "no empty-fixture baseline: the bag has no message on the topic "
                        "(recorded before the cell took one?); give --baseline FX FY FZ MX MY MZ", BASELINE)
+    if sensor_range is not None:
+        ranges = [(0, sensor_range)]
+    elif c.ranges:
+        ranges = c.ranges
+    else:
+        ranges = [(0, dynpick_default_range())]
+        notes.append(f"no F/T measuring range in the bag (no range_min/range_max in {DIAGNOSTICS}): "
+                     f"saturation checked against {ranges[0][1].source}")
     busy = trial_intervals(c.markers)
 
     def weigh(stage: int, t0: int, t1: int) -> PayloadEstimate:
         sel = (c.stamps_ns >= t0) & (c.stamps_ns <= t1)
         base = [b for t, b in baselines if t <= t0] or [baselines[0][1]]
+        rng = [r for t, r in ranges if t <= t0] or [ranges[0][1]]
         st = product.stages[stage] if 0 <= stage < product.n_stages else None
         return estimate_payload(
             c.wrench[sel], Baseline(base[-1]), S_T_O, stage=stage, up_sensor=up,
@@ -233,7 +275,8 @@ def identify_bag(path, *, product=None, cell_geometry=None, baseline: Optional[S
             file_cog_m=tuple(float(v) for v in st.cog) if st else (math.nan,) * 3,
             tool_active=any(a <= t1 and t0 <= b for a, b in busy), config=config,
             window_start_ns=int(c.stamps_ns[sel][0]) if sel.any() else t0,
-            window_end_ns=int(c.stamps_ns[sel][-1]) if sel.any() else t1, obj=product.name)
+            window_end_ns=int(c.stamps_ns[sel][-1]) if sel.any() else t1, obj=product.name,
+            sensor_range=rng[-1])
 
     online = [_from_msg(m) for m in c.online]
     estimates: List[PayloadEstimate] = []
@@ -266,4 +309,5 @@ def identify_bag(path, *, product=None, cell_geometry=None, baseline: Optional[S
     return BagIdentification(c.source, product.name, estimates, online, weak, notes)
 
 
-__all__ = ["BagContents", "BagIdentification", "read_contents", "identify_bag", "stage_spans", "trial_intervals"]
+__all__ = ["BagContents", "BagIdentification", "read_contents", "identify_bag", "dynpick_default_range",
+           "stage_spans", "trial_intervals"]

@@ -1,13 +1,16 @@
 """cell-identify: every stage's mass and CoG from recorded bags, against the product file.
 
     cell-identify BAG [BAG ...] [--json OUT] [--product P] [--baseline FX FY FZ MX MY MZ]
-                  [--window-s 1.0] [--cell-geometry FILE]
+                  [--window-s 1.0] [--cell-geometry FILE] [--ft-sensitivities S S S S S S]
 
 Per bag a table: stage, samples, identified mass +- sigma, the file's mass and the difference,
 the CoG (x, y, object frame) +- sigma, the file's and the distance, the mass removed since the
 stage before, and the status (accepted, or the reason it was refused). ``--json`` writes every
 estimate, the sequencer's own (as recorded), the weak hands and the repair planner's input
-(``fixture-planner repair --measured``). Exit 0; 1 on a bag that cannot be used (the reason
+(``fixture-planner repair --measured``). A window at or near the end of the F/T sensor's
+measuring range is refused ``saturated``: the range is the one the ``ft_sensor`` node reported in
+the bag's ``/diagnostics``, else the DynPick's at ``--ft-sensitivities`` (default: its emulator's,
+24.9 24.6 24.5 LSB/N and 1664.7 1639.7 1638.0 LSB/N*m), no tare. Exit 0; 1 on a bag that cannot be used (the reason
 named: no wrench, no stage markers, no baseline); 2 on bad arguments.
 """
 from __future__ import annotations
@@ -60,11 +63,25 @@ def main(argv: List[str] | None = None) -> int:
     parser.add_argument("--window-s", type=float, default=1.0,
                         help="window searched in a bag without the sequencer's estimates [s]")
     parser.add_argument("--cell-geometry", type=Path, help="cell geometry YAML (default: cell_description's)")
+    parser.add_argument("--ft-sensitivities", type=float, nargs=6, metavar="S",
+                        help="the DynPick's sensitivities (LSB/N x3, LSB/N*m x3) its measuring range is taken "
+                             "from, instead of the range the bag's /diagnostics report")
     args = parser.parse_args(argv)
     if not (args.window_s > 0 and math.isfinite(args.window_s)):
         parser.error(f"--window-s must be > 0, got {args.window_s}")
     if args.baseline is not None and not all(math.isfinite(v) for v in args.baseline):
         parser.error(f"--baseline: every value must be finite, got {args.baseline}")
+    sensor_range = None
+    if args.ft_sensitivities is not None:
+        from ft_sensor_node.dynpick_protocol import measuring_range
+        from ft_sensor_node.errors import ConfigError
+
+        from .identification import SensorRange
+        try:
+            low, high = measuring_range(args.ft_sensitivities)
+        except ConfigError as exc:
+            parser.error(f"--ft-sensitivities: {exc}")
+        sensor_range = SensorRange(low, high, f"--ft-sensitivities {' '.join(f'{v:g}' for v in args.ft_sensitivities)}")
     geometry = None
     if args.cell_geometry is not None:
         from cell_description.errors import GeometryError
@@ -78,7 +95,7 @@ def main(argv: List[str] | None = None) -> int:
     for bag in args.bags:
         try:
             result = identify_bag(bag, product=args.product, cell_geometry=geometry, baseline=args.baseline,
-                                  window_s=args.window_s)
+                                  window_s=args.window_s, sensor_range=sensor_range)
         except CellAnalysisError as exc:
             print(f"cell-identify: {exc}", file=sys.stderr)
             return 1

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from cell_analysis.identification import (Baseline, IdentificationConfig, IdentificationError, PayloadEstimate,
-                                          chain_removed, estimate_payload, measure_baseline, plausibility_fault,
-                                          removed_mass, repair_input, sensor_T_object, stationarity,
-                                          up_in_sensor, weak_hands)
+                                          SensorRange, chain_removed, estimate_payload, measure_baseline,
+                                          plausibility_fault, removed_mass, repair_input, saturation,
+                                          sensor_T_object, stationarity, up_in_sensor, weak_hands)
 from cell_description.geometry import inverse, load_cell_geometry, transform
 
 G = 9.81
@@ -136,7 +136,10 @@ def test_refusals_are_named(case, code):
     est = estimate_payload(w, base, S_T_O, stage=1, **kwargs)
     assert not est.accepted
     assert est.code == code, est.reason
-    assert math.isnan(est.mass_kg)
+    if code == "no_load":                               # the mass it came to is kept: ~0 here
+        assert abs(est.mass_kg) < 0.005
+    else:
+        assert math.isnan(est.mass_kg)
     assert est.describe() == f"stage 1: no estimate ({est.reason})"
 
 
@@ -195,6 +198,79 @@ def test_implausible_mass():
     assert plausibility_fault(PayloadEstimate(stage=0, accepted=False, reason="no_load: x"), 10.0) == ""
     with pytest.raises(IdentificationError):
         plausibility_fault(_accepted(0, 0.3), 1.0)
+
+
+#: a sensor that reports +-300 N and +-5 N*m (the numbers are this test's, not a sensor model's)
+RANGE = SensorRange([-300.0] * 3 + [-5.0] * 3, [300.0] * 3 + [5.0] * 3, "test sensor")
+
+
+def clipped(w, rng=RANGE):
+    """What the sensor reports: beyond its range, its limit."""
+    return np.clip(w, rng.low, rng.high)
+
+
+def test_a_window_at_the_end_of_the_sensor_range_is_refused_saturated():
+    # 1.2 kg 0.2 m ahead of the sensor: M_y = -(2.05 * 0.55 + 1.2 * 0.62 - ...) about the sensor
+    # beyond -5 N*m, so the sensor reads its limit and the CoG from the clipped moment is off
+    heavy = [(1.2, world_of((0.3, 0.0, 0.02)))]
+    true_my = reaction(FIXTURE + heavy)[4]
+    assert true_my < -5.0
+    w = clipped(window(heavy))
+    blind = estimate_payload(w, baseline(), S_T_O, stage=0, file_cog_m=(0.3, 0.0, 0.02))
+    assert blind.accepted and blind.cog_m[0] < 0.3 - 0.02        # what happens without the range: 20+ mm off
+    est = estimate_payload(w, baseline(), S_T_O, stage=0, sensor_range=RANGE)
+    assert not est.accepted and est.code == "saturated", est.reason
+    assert est.reason.startswith("saturated: My reads -5 N*m in 50 of 50 samples, within 0.1 N*m of the "
+                                 "sensor's limit -5 N*m (range -5..5 N*m (test sensor))"), est.reason
+    assert math.isnan(est.mass_kg)
+    # near the end (within 1 % of the span) is refused too; clear of it is weighed
+    def low_my(v):
+        return SensorRange(np.where(np.arange(6) == 4, v, RANGE.low), RANGE.high, "moved")
+
+    near = low_my(true_my - 0.05)                                # margin: 1 % of ~10.3 N*m
+    assert estimate_payload(window(heavy), baseline(), S_T_O, stage=0, sensor_range=near).code == "saturated"
+    clear = low_my(true_my - 0.3)
+    ok = estimate_payload(window(heavy), baseline(), S_T_O, stage=0, sensor_range=clear)
+    assert ok.accepted, ok.reason
+    assert abs(ok.cog_m[0] - 0.3) < 0.001
+    assert saturation(window(heavy), None) == ""                 # no range: nothing to check
+    # the margin is the config's, and a force axis saturates the same way (at the upper end here)
+    assert estimate_payload(window(heavy), baseline(), S_T_O, stage=0, sensor_range=clear,
+                            config=IdentificationConfig(saturation_margin=0.1)).code == "saturated"
+    push = clipped(window([(0.3, world_of((0, 0, 0)))], extra=[0, 0, 400.0, 0, 0, 0]))
+    assert saturation(push, RANGE).startswith("saturated: Fz reads 300 N")
+
+
+def test_a_saturated_baseline_is_refused_and_a_range_must_be_a_range():
+    w = clipped(window([], extra=[0, 0, 0, 0, -3.0, 0]))         # the empty fixture beyond -5 N*m
+    with pytest.raises(IdentificationError, match="empty-fixture baseline refused: saturated: My"):
+        measure_baseline(w, sensor_range=RANGE)
+    assert measure_baseline(w).sample_count == 50                # without the range it cannot tell
+    with pytest.raises(IdentificationError, match="My: high must exceed low"):
+        SensorRange([-1.0] * 6, [1.0] * 4 + [-2.0, 1.0])
+    with pytest.raises(IdentificationError, match="6 finite numbers"):
+        SensorRange([-1.0] * 5, [1.0] * 6)
+    with pytest.raises(IdentificationError, match="range_min = '1,x'"):
+        SensorRange.from_text("1,x", "2", "diag")
+    r = SensorRange.from_text("-1,-2,-3,-4,-5,-6", "1,2,3,4,5,6", "diag")
+    assert list(r.high) == [1, 2, 3, 4, 5, 6] and r.source == "diag"
+    with pytest.raises(IdentificationError, match="saturation_margin"):
+        IdentificationConfig(saturation_margin=0.5)
+
+
+def test_a_product_lighter_than_the_empty_fixture_is_an_implausible_mass():
+    """Less than the baseline (the product missing and a pad gone, a wrong baseline): refused
+    no_load with the mass it came to, and that mass is a fault at the stage's start."""
+    w = window([], extra=[0, 0, -2.0, 0, 0, 0])                  # 2 N lighter than the baseline
+    est = estimate_payload(w, baseline(), S_T_O, stage=2, file_mass_kg=0.3)
+    assert est.code == "no_load" and est.mass_kg == pytest.approx(-2.0 / G, abs=0.002)
+    fault = plausibility_fault(est, 10.0)
+    assert fault.startswith("implausible_mass: stage 2 weighs -0.204 kg (<= 0: no heavier than the "
+                            "empty-fixture baseline)"), fault
+    nothing = estimate_payload(window([]), baseline(), S_T_O, stage=2, file_mass_kg=0.3)
+    assert nothing.code == "no_load" and plausibility_fault(nothing, 10.0).startswith("implausible_mass: stage 2")
+    # a refusal for any other reason has no mass to judge
+    assert plausibility_fault(estimate_payload(w, None, S_T_O, stage=2, file_mass_kg=0.3), 10.0) == ""
 
 
 def test_repair_input_and_weak_hands():

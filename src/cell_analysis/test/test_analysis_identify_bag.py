@@ -15,6 +15,7 @@ from cell_description.products import load_product
 serialize_message = pytest.importorskip("rclpy.serialization").serialize_message
 from fixture_msgs.msg import FixtureFault, PayloadEstimate, StageStatus, TrialMarker  # noqa: E402
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
 
 G = 9.81
 OBJECT_IN_SENSOR = np.array([0.13, 0.0, 0.2])      # config/cell_geometry.yaml
@@ -44,9 +45,20 @@ def _wrench(w, t_ns):
     return _stamp(msg, t_ns)
 
 
-def write_session(bag_dir, *, estimates=True, baseline=True, markers=True, wrench=True, heavier=None):
+def _diagnostics(sensor, t_ns):
+    status = DiagnosticStatus(name="ft_sensor: DynPick", message="streaming")
+    status.values = [KeyValue(key="rate_hz_target", value="50"),
+                     KeyValue(key="range_min", value=",".join(f"{v:.6g}" for v in sensor[0])),
+                     KeyValue(key="range_max", value=",".join(f"{v:.6g}" for v in sensor[1]))]
+    return _stamp(DiagnosticArray(status=[status]), t_ns)
+
+
+def write_session(bag_dir, *, estimates=True, baseline=True, markers=True, wrench=True, heavier=None,
+                  sensor=None, report_range=True):
     """Empty fixture 2 s (baseline), then per stage: 'running', 3 s at rest, one 1 s trial that
-    pushes 18 N, 'done'. ``heavier``: {stage: extra kg at the file CoG}."""
+    pushes 18 N, 'done'. ``heavier``: {stage: extra kg at the file CoG}. ``sensor``: (low, high)
+    the sensor's range: the stream is clipped to it (the sensor reads its limit beyond) and, with
+    ``report_range``, the ft_sensor node's diagnostics report it once a second."""
     product = load_product("screwdriver")
     rng = np.random.default_rng(5)
     w = BagWriter(bag_dir).open()
@@ -56,6 +68,7 @@ def write_session(bag_dir, *, estimates=True, baseline=True, markers=True, wrenc
     w.add_topic("/cell/payload_estimate", "fixture_msgs/msg/PayloadEstimate")
     w.add_topic("/cell/ft_baseline", "geometry_msgs/msg/WrenchStamped")
     w.add_topic("/fixture/fault", "fixture_msgs/msg/FixtureFault")
+    w.add_topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray")
     t = T0
     noise = np.array([0.02] * 3 + [0.002] * 3)
 
@@ -65,6 +78,10 @@ def write_session(bag_dir, *, estimates=True, baseline=True, markers=True, wrenc
             x = reaction(masses) + rng.normal(0, 1, 6) * noise
             if push:
                 x = x + np.array([0.0, 0.0, 18.0, 0.0, -18.0 * 0.2, 0.3])
+            if sensor is not None:
+                x = np.clip(x, sensor[0], sensor[1])
+                if report_range and (t - T0) % NS == 0:
+                    w.write("/diagnostics", serialize_message(_diagnostics(sensor, t)), t)
             if wrench:
                 w.write("/ft_sensor/wrench", serialize_message(_wrench(x, t)), t)
             t += NS // 50
@@ -161,3 +178,37 @@ def test_a_baseline_given_by_hand(tmp_path, capsys):
     base = [str(v) for v in reaction(FIXTURE)]
     assert main([str(tmp_path / "bag"), "--baseline", *base]) == 0
     assert "accepted" in capsys.readouterr().out
+
+
+#: the DynPick's range at the emulator's sensitivities, by hand: counts 0 and 0x3FFF about 8192
+SENS = (24.9, 24.6, 24.5, 1664.7, 1639.7, 1638.0)
+DYNPICK = (np.array([-8192 / v for v in SENS]), np.array([8191 / v for v in SENS]))
+
+
+@pytest.mark.parametrize("reported", [True, False], ids=["range in the bag", "DynPick default"])
+def test_a_saturated_window_is_refused_from_the_bag(tmp_path, capsys, reported):
+    """Stage 0 1.5 kg heavier: M_y about the sensor beyond -5 N*m, the sensor reads its limit;
+    refused as saturated, whether the bag carries the sensor's range or the DynPick's is assumed."""
+    product, truth = write_session(tmp_path / "bag", heavier={0: 1.5}, sensor=DYNPICK, report_range=reported)
+    result = identify_bag(tmp_path / "bag")
+    by_stage = {e.stage: e for e in result.estimates}
+    assert by_stage[0].code == "saturated", by_stage[0].reason
+    assert "My reads -4.996 N*m" in by_stage[0].reason
+    source = "ft_sensor: DynPick diagnostics in the bag" if reported else "the DynPick's default sensitivities"
+    assert source in by_stage[0].reason
+    assert any("no F/T measuring range in the bag" in n for n in result.notes) is not reported
+    for s in (1, 2, 3):
+        assert by_stage[s].accepted, by_stage[s].reason
+    assert "0" not in result.repair_input()["stages"]          # the planner keeps the file's there
+    # the CLI says the same, and a range given by hand replaces the bag's
+    assert main([str(tmp_path / "bag")]) == 0
+    assert "saturated: My" in capsys.readouterr().out
+    # half the sensitivity: twice the range, the clipped stream no longer at its end: a wrong
+    # range hides the saturation (stage 0 weighed 85 mm off), which is why it must be the sensor's
+    wide = [str(v / 2) for v in SENS]
+    assert main([str(tmp_path / "bag"), "--ft-sensitivities", *wide]) == 0
+    assert "saturated:" not in capsys.readouterr().out
+    with pytest.raises(SystemExit) as bad:
+        main([str(tmp_path / "bag"), "--ft-sensitivities", "1", "2", "3", "4", "5", "0"])
+    assert bad.value.code == 2 and "--ft-sensitivities: sensitivities: sensitivity of tz must be finite and > 0" \
+        in capsys.readouterr().err

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 from typing import List
 
 from builtin_interfaces.msg import Time
-from cell_analysis.identification import (IdentificationConfig, IdentificationError, repair_input, sensor_T_object,
-                                          up_in_sensor)
+from cell_analysis.identification import (IdentificationConfig, IdentificationError, SensorRange, repair_input,
+                                          sensor_T_object, up_in_sensor)
 from cell_common.futures import PROGRESS_S, wait_for_future
 from cell_common.action_client import ActionClient
 from cell_common.params import ParameterError, declare_parameters, param, parameter_errors
@@ -36,6 +36,8 @@ from cell_description import topics
 from cell_description.geometry import load_cell_geometry
 from cell_description.products import load_product
 from cell_description.qos import LATCHED, PER_STAGE, reliable
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from cell_description.vocabulary import TRIAL_DIRECTIONAL
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -51,6 +53,8 @@ from .protocol import ProtocolConfig, stage_trials
 from .stage_request import same_stamp
 from .stage_runner import DEFAULT_ACTIVE_PHASES, OperationOutcome, StageRunner, directional_outcome
 from .weighing import Weigher
+from ft_sensor_node.dynpick_protocol import measuring_range
+from ft_sensor_node.sim.dynpick_emulator import DEFAULT_SENSITIVITIES as DYNPICK_SENSITIVITIES
 
 RELIABLE = reliable(100)
 
@@ -124,6 +128,11 @@ class SequencerParams:
     identify_mass_factor: float = param(10.0, "an identified mass <= 0, or more than this factor off "
                                         "the file's either way, fails the stage (implausible_mass)", gt=1.0)
     cell_geometry_file: str = param("", "cell geometry YAML; empty: cell_description's config/cell_geometry.yaml")
+    # the F/T sensor's measuring range: what the ft_sensor node reports in its diagnostics
+    # (range_min, range_max: its sensitivities, tare applied); these until the first report
+    ft_sensitivities: List[float] = param(list(DYNPICK_SENSITIVITIES), "the DynPick's sensitivities "
+                                          "(LSB/N x3, LSB/N*m x3) the measuring range is taken from until the "
+                                          "ft_sensor node's diagnostics report its range", gt=0.0, length=6)
 
 
 class CellSequencerNode(Node):
@@ -171,9 +180,10 @@ class CellSequencerNode(Node):
         self.runner = StageRunner(self, active_phases=p.active_phases, stationary_s=p.stationary_s)
         self.closed_loop = p.closed_loop
         from .repair_step import RepairStep
-        self.repair_step = RepairStep(self, self.product, self._run_arm_goal, group, p.auto_repair,
-                                      p.repair_lift_m)
         self._setup_identification(p, group)
+        self.repair_step = RepairStep(self, self.product, self._run_arm_goal, group, p.auto_repair,
+                                      p.repair_lift_m, record_baseline=self._baseline_after_repair
+                                      if p.identify else None)
         self._weighed = None                           # (stage, request stamp) last weighed
         self._stage = 0
         self._request: StageRequest | None = None      # the request of the stage last accepted
@@ -277,14 +287,37 @@ class CellSequencerNode(Node):
         self.identify_enabled = p.identify
         self.identify_setup = p.identify_setup
         self.stationary_s = p.stationary_s
+        self._published_baseline = None
+        low, high = measuring_range(p.ft_sensitivities)
+        default_range = SensorRange(low, high, "parameter ft_sensitivities, no tare")
         self.weigher = Weigher(self.product, sensor_T_object(geometry), up_in_sensor(geometry),
                                IdentificationConfig(), window_s=p.identify_window_s,
-                               attempts=p.identify_attempts, mass_factor=p.identify_mass_factor)
+                               attempts=p.identify_attempts, mass_factor=p.identify_mass_factor,
+                               sensor_range=default_range)
         self.estimate_pub = self.create_publisher(PayloadEstimate, topics.CELL_PAYLOAD_ESTIMATE, PER_STAGE)
         self.baseline_pub = self.create_publisher(WrenchStamped, topics.CELL_FT_BASELINE, LATCHED)
         self.create_subscription(WrenchStamped, topics.FT_WRENCH, self._on_wrench, reliable(100),
                                  callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, reliable(10),
+                                 callback_group=MutuallyExclusiveCallbackGroup())
         self.create_service(Trigger, topics.CELL_RECORD_BASELINE, self._on_record_baseline, callback_group=group)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        """The F/T sensor's measuring range as its node reports it (range_min, range_max)."""
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if not (values.get("range_min") and values.get("range_max")):
+                continue
+            try:
+                rng = SensorRange.from_text(values["range_min"], values["range_max"], f"{status.name} diagnostics")
+            except IdentificationError as exc:
+                self.get_logger().warning(f"{topics.DIAGNOSTICS}: {exc}", throttle_duration_sec=30.0)
+                continue
+            old = self.weigher.sensor_range
+            if old is None or not (np.allclose(old.low, rng.low) and np.allclose(old.high, rng.high)):
+                self.get_logger().info(f"F/T measuring range from {rng.source}: {np.round(rng.low, 4).tolist()} .. "
+                                       f"{np.round(rng.high, 4).tolist()} (N, N*m)")
+            self.weigher.sensor_range = rng
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         f, m = msg.wrench.force, msg.wrench.torque
@@ -298,6 +331,12 @@ class CellSequencerNode(Node):
             response.success, response.message = False, str(exc)
             self.get_logger().error(str(exc))
             return response
+        response.success = True
+        response.message = self._publish_baseline(b)
+        return response
+
+    def _publish_baseline(self, b, why: str = "") -> str:
+        """Publish baseline ``b`` on cell/ft_baseline (latched; a bag's later one supersedes it)."""
         msg = WrenchStamped()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = "ft_sensor"
@@ -305,11 +344,29 @@ class CellSequencerNode(Node):
         msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = w[:3]
         msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = w[3:]
         self.baseline_pub.publish(msg)
-        response.success = True
-        response.message = (f"empty-fixture baseline from {b.sample_count} samples: F = "
-                            f"{[round(v, 3) for v in w[:3]]} N, M = {[round(v, 4) for v in w[3:]]} N*m")
-        self.get_logger().info(response.message)
-        return response
+        self._published_baseline = np.asarray(b.wrench, float).copy()
+        text = (f"empty-fixture baseline{why} from {b.sample_count} samples: F = "
+                f"{[round(v, 3) for v in w[:3]]} N, M = {[round(v, 4) for v in w[3:]]} N*m")
+        self.get_logger().info(text)
+        return text
+
+    def _baseline_after_repair(self) -> str:
+        """The repair's baseline step (the arm holds the product clear of the reconfigured
+        fixture): wait until it is at rest, weigh the empty fixture again and publish it; raises
+        when refused (the weigher then refuses later weighings, naming it)."""
+        why = f" after the repair at stage {self._stage}"
+        time.sleep(self.stationary_s)
+        try:
+            b = self.weigher.retake_baseline(why.strip())
+        except IdentificationError as exc:
+            self.get_logger().error(str(exc))
+            raise
+        old = self._published_baseline
+        text = self._publish_baseline(b, why)
+        if old is not None:
+            d = b.wrench - old
+            text += f" (moved by F {np.round(d[:3], 3).tolist()} N, M {np.round(d[3:], 4).tolist()} N*m)"
+        return text
 
     def identify(self, stage: int) -> None:
         """StageRunner hook: weigh the stage's product, publish and log it; raise on a fault
@@ -336,7 +393,12 @@ class CellSequencerNode(Node):
         else:
             fault = ""
         self._publish_estimate(est)
-        (self.get_logger().info if est.accepted else self.get_logger().warning)(est.describe())
+        # one call site per severity: rclpy refuses a call site whose severity changes (a refused
+        # weighing after an accepted one raised there and failed the stage)
+        if est.accepted:
+            self.get_logger().info(est.describe())
+        else:
+            self.get_logger().warning(est.describe())
         if fault:
             raise RuntimeError(fault)
 

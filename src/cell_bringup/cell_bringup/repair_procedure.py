@@ -15,10 +15,17 @@ the product must never be left unsupported. So the cell hands it over:
 4. ``reconfigure``: the repaired layout becomes the cell's (``publish_layout``: the planner's
    ``fixture/layout``; the operator, or the twin, moves the hands it names) and the fixture
    drives its modules to the new heights (ApplyLayout).
-5. ``place``: the arm lowers the product until the fixture sensor sees the pads take it
+5. ``baseline``: the empty-fixture baseline again (``record_baseline``): the hands moved, and the
+   fixture's own weight and moment moved with them, so the baseline taken before the product
+   went on is another fixture's; it would bias every later weighing (a pad of the screwdriver's
+   moved 30 mm: 4-7 mm of CoG). The arm holds the product clear and still, the hands are where
+   they will stay: the sensor weighs the fixture alone. A refused baseline does not stop the
+   hand-over (the product must go back on); the step notes it, and the weigher refuses the later
+   weighings rather than use the stale one.
+6. ``place``: the arm lowers the product until the fixture sensor sees the pads take it
    (``product_place``, a guarded descent).
-6. ``grip``: the fixture's vacuum goes on and every hand holds (Grip).
-7. ``let_go``: the arm opens the Hand-E and retracts (``product_release``).
+7. ``grip``: the fixture's vacuum goes on and every hand holds (Grip).
+8. ``let_go``: the arm opens the Hand-E and retracts (``product_release``).
 
 A step that fails ends the procedure with the step named. From the release on, the arm keeps
 the product in the Hand-E when a later step fails (it is never dropped); before the release the
@@ -36,7 +43,7 @@ import numpy as np
 
 from .protocol import directional_grip_point
 
-STEPS = ("hold", "release", "lift", "reconfigure", "place", "grip", "let_go")
+STEPS = ("hold", "release", "lift", "reconfigure", "baseline", "place", "grip", "let_go")
 
 
 class RepairHooks(Protocol):
@@ -47,6 +54,7 @@ class RepairHooks(Protocol):
     def publish_layout(self, layout: dict) -> None: ...
     def fixture_apply(self, layout: dict) -> None: ...
     def fixture_grip(self) -> None: ...
+    def record_baseline(self) -> str: ...
 
 
 @dataclass
@@ -59,6 +67,7 @@ class RepairOutcome:
     reason: str = ""
     steps: List[tuple] = field(default_factory=list)      # [(step, seconds)]
     arm_holds_product: bool = False
+    baseline: str = ""                                    # what the baseline step says (taken, or why not)
 
     @property
     def duration_s(self) -> float:
@@ -67,7 +76,8 @@ class RepairOutcome:
     def summary(self) -> str:
         timing = ", ".join(f"{s} {t:.1f} s" for s, t in self.steps)
         if self.success:
-            return f"repair applied in {self.duration_s:.1f} s ({timing})"
+            note = f"; {self.baseline}" if self.baseline else ""
+            return f"repair applied in {self.duration_s:.1f} s ({timing}){note}"
         held = "; the arm still holds the product" if self.arm_holds_product else ""
         return f"repair failed at {self.failed_step}: {self.reason}{held} ({timing})"
 
@@ -76,19 +86,21 @@ def apply_repair(hooks: RepairHooks, product, stage: int, layout: dict, lift_m: 
                  clock: Callable[[], float] = time.monotonic,
                  grip_point: Optional[np.ndarray] = None) -> RepairOutcome:
     """Hand the product of ``stage`` over to the arm, reconfigure the fixture to ``layout`` (the
-    repaired layout JSON) and hand it back (the module docstring's seven steps)."""
+    repaired layout JSON), weigh the empty fixture again and hand the product back (the module
+    docstring's eight steps)."""
     target = np.asarray(grip_point if grip_point is not None else directional_grip_point(product, stage), float)
+    out = RepairOutcome(True)
     up = (0.0, 0.0, 1.0)
     actions = [
         ("hold", lambda: hooks.arm("product_hold", target)),
         ("release", hooks.fixture_release),
         ("lift", lambda: hooks.arm("product_lift", target, up, lift_m)),
         ("reconfigure", lambda: (hooks.publish_layout(layout), hooks.fixture_apply(layout))),
+        ("baseline", lambda: _baseline(hooks, out)),
         ("place", lambda: hooks.arm("product_place", target, (0.0, 0.0, -1.0), lift_m + 0.015)),
         ("grip", hooks.fixture_grip),
         ("let_go", lambda: hooks.arm("product_release", target)),
     ]
-    out = RepairOutcome(True)
     for name, act in actions:
         t0 = clock()
         try:
@@ -102,3 +114,12 @@ def apply_repair(hooks: RepairHooks, product, stage: int, layout: dict, lift_m: 
             return out
         out.steps.append((name, clock() - t0))
     return out
+
+
+def _baseline(hooks: RepairHooks, out: RepairOutcome) -> None:
+    """The baseline step: never fails the hand-over (the product must go back on the fixture);
+    a refusal is kept in the outcome, and the hooks' weigher has dropped the stale baseline."""
+    try:
+        out.baseline = hooks.record_baseline() or "new empty-fixture baseline taken"
+    except Exception as exc:  # noqa: BLE001 - named in the outcome, the hand-over goes on
+        out.baseline = f"no new baseline: {exc}"

@@ -115,8 +115,11 @@ class RepairStep:
     the RunOperation client with its lease)."""
 
     def __init__(self, node, product, run_arm, callback_group, auto_repair: bool, lift_m: float,
-                 repair_timeout_s: float = 120.0):
+                 repair_timeout_s: float = 120.0, record_baseline=None):
         self.node, self.product, self.run_arm = node, product, run_arm
+        #: () -> str: the empty-fixture baseline again, during the hand-over (the sequencer's
+        #: weigher); raises when refused. None: not taken (a cell that does not weigh)
+        self._record_baseline = record_baseline
         self.auto_repair, self.lift_m, self.repair_timeout_s = auto_repair, lift_m, repair_timeout_s
         self.repair = ActionClient(node, RepairLayout, topics.PLANNER_REPAIR, callback_group=callback_group)
         self.apply = ActionClient(node, ApplyLayout, topics.FIXTURE_APPLY_LAYOUT, callback_group=callback_group)
@@ -220,6 +223,11 @@ class RepairStep:
         result = self._result(self.apply, ApplyLayout.Goal(layout=msg), 60.0, topics.FIXTURE_APPLY_LAYOUT)
         if not result.success:
             raise RuntimeError(f"apply layout failed: {result.message}")
+
+    def record_baseline(self) -> str:
+        if self._record_baseline is None:
+            return "no new baseline (the sequencer does not weigh)"
+        return self._record_baseline()
 
     def fixture_grip(self) -> None:
         result = self._result(self.grip, Grip.Goal(grip=True), 30.0, topics.FIXTURE_GRIP)

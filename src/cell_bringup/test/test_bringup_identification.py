@@ -7,6 +7,7 @@ import threading
 import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -39,9 +40,11 @@ class FakeCell:
         self.product = product
         self.stage = None                  # None: the empty fixture
         self.scale = 1.0                   # the product weighs this times its file mass
+        self.range = None                  # (low, high): the sensor's range, reported and clipped to
         self.rng = np.random.default_rng(3)
         self.lock = threading.Lock()
         self.pub = node.create_publisher(WrenchStamped, "ft_sensor/wrench", RELIABLE)
+        self.diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
         node.create_service(Reposition, "cell/reposition", self.on_reposition)
         self.node = node
         node.create_timer(0.02, self.tick)
@@ -59,6 +62,13 @@ class FakeCell:
                 st = self.product.stages[self.stage]
                 masses.append((self.scale * st.mass, OBJECT_IN_SENSOR + np.asarray(st.cog)))
         w = reaction(masses) + self.rng.normal(0, 1, 6) * np.array([0.02] * 3 + [0.002] * 3)
+        if self.range is not None:
+            w = np.clip(w, *self.range)
+            if int(self.node.get_clock().now().nanoseconds // 20_000_000) % 25 == 0:   # about 2 Hz
+                status = DiagnosticStatus(name="ft_sensor: DynPick", values=[
+                    KeyValue(key="range_min", value=",".join(f"{v:g}" for v in self.range[0])),
+                    KeyValue(key="range_max", value=",".join(f"{v:g}" for v in self.range[1]))])
+                self.diag_pub.publish(DiagnosticArray(status=[status]))
         msg = WrenchStamped()
         msg.header.stamp = self.node.get_clock().now().to_msg()
         (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z,
@@ -79,11 +89,13 @@ def _wait(pred, timeout_s, what):
 def test_one_estimate_per_stage_and_an_implausible_mass_fails_the_stage(procs, ros_probe):
     product = load_product("screwdriver")
     cell = FakeCell(ros_probe.node, product)
+    cell.range = (np.array([-300.0] * 3 + [-50.0] * 3), np.array([300.0] * 3 + [50.0] * 3))   # a wide sensor
     seq = procs.python("-m", "cell_bringup.cell_sequencer_node", "--ros-args",
                        "-p", "component_trials:=0", "-p", "directional_trials:=0", "-p", "screw_locations:=0",
                        "-p", "regrip_after_reposition:=false", "-p", "stationary_s:=0.1",
                        "-p", "identify_window_s:=0.8", name="sequencer")
     seq.wait_for_line(r"waiting for StageRequest", timeout_s=90)
+    seq.wait_for_line(r"F/T measuring range from ft_sensor: DynPick diagnostics: \[-300\.0", timeout_s=30)
     estimates = ros_probe.subscribe(PayloadEstimate, "cell/payload_estimate", LATCHED_ALL)
     statuses = ros_probe.subscribe(StageStatus, "cell/stage_status", LATCHED_ALL)
     baseline = ros_probe.subscribe(WrenchStamped, "cell/ft_baseline", LATCHED_ALL)
@@ -123,3 +135,18 @@ def test_one_estimate_per_stage_and_an_implausible_mass_fails_the_stage(procs, r
     cell.scale = 20.0
     final = run(2, 200)
     assert final.state == "failed" and "implausible_mass" in final.message, final.message
+    # the product missing (the fixture weighs as empty): no mass, which is implausible at a stage's start
+    cell.scale = 0.0
+    final = run(2, 201)
+    weighs = re.search(r"implausible_mass: stage 2 weighs (\S+) kg", final.message)
+    assert final.state == "failed" and weighs and abs(float(weighs.group(1))) < 0.005, final.message
+    # the sensor's range, as its node reports it on /diagnostics: a load beyond reads the limit,
+    # and the sequencer refuses that window as saturated (the stage goes on, unweighed)
+    cell.scale = 1.0
+    my = reaction(FIXTURE + [(product.stages[3].mass, OBJECT_IN_SENSOR + np.asarray(product.stages[3].cog))])[4]
+    cell.range = (np.array([-300.0] * 3 + [-5.0, my + 0.02, -5.0]), np.array([300.0] * 3 + [5.0] * 3))
+    _wait(lambda: "-5.0, " + f"{round(my + 0.02, 4)}" in seq.output, 20, "the narrow range followed")
+    final = run(3, 300)
+    assert final.state == "done", final.message
+    last = [m for _, m in ros_probe.snapshot(estimates) if m.stage == 3][-1]
+    assert not last.accepted and last.reason.startswith("saturated: My reads"), last.reason

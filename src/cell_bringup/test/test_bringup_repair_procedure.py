@@ -42,6 +42,10 @@ class Cell:
     def fixture_grip(self):
         self._do("grip")
 
+    def record_baseline(self):
+        self._do("baseline")
+        return "baseline taken"
+
 
 @pytest.fixture(scope="module")
 def screwdriver():
@@ -52,14 +56,25 @@ def test_the_hand_over_order(screwdriver):
     cell = Cell()
     out = apply_repair(cell, screwdriver, 1, REPAIRED, lift_m=0.02)
     assert out.success and [s for s, _ in out.steps] == list(STEPS)
+    # the new empty-fixture baseline: after the hands moved, before the product goes back on
     assert [c[0] for c in cell.calls] == ["product_hold", "release", "product_lift", "publish", "apply",
-                                          "product_place", "grip", "product_release"]
+                                          "baseline", "product_place", "grip", "product_release"]
     grip = tuple(round(float(v), 6) for v in directional_grip_point(screwdriver, 1))
     assert cell.calls[0][1] == grip                              # above the stage's CoG, on top
     assert cell.calls[2][2:] == ((0.0, 0.0, 1.0), 0.02)          # up, clear of the pads
     assert cell.calls[3][1] is REPAIRED and cell.calls[4][1] is REPAIRED
-    assert cell.calls[5][3] > 0.02                               # may descend past where it was lifted from
-    assert "repair applied" in out.summary()
+    assert cell.calls[6][3] > 0.02                               # may descend past where it was lifted from
+    assert "repair applied" in out.summary() and out.summary().endswith("; baseline taken")
+    assert out.baseline == "baseline taken"
+
+
+def test_a_refused_baseline_does_not_stop_the_hand_over(screwdriver):
+    """The product must go back on the fixture: the refusal is noted (the weigher then refuses
+    the later weighings), the hand-over goes on."""
+    cell = Cell("baseline")
+    out = apply_repair(cell, screwdriver, 1, REPAIRED)
+    assert out.success and [c[0] for c in cell.calls][-3:] == ["product_place", "grip", "product_release"]
+    assert out.baseline == "no new baseline: baseline refused"
 
 
 @pytest.mark.parametrize("fail, step, holds", [

@@ -177,6 +177,15 @@ def wrench_to_counts(wrench: Sequence[float], sensitivities: Sequence[float]) ->
     return tuple(out)  # type: ignore[return-value]
 
 
+def measuring_range(sensitivities: Sequence[float]) -> Tuple[Wrench6, Wrench6]:
+    """(lowest, highest) wrench the sensor can report per axis (N, N·m): the counts 0 and
+    COUNT_MAX through :func:`counts_to_wrench`. A load beyond reads as the limit (the ADC
+    saturates), so a reading at either end is no measurement of the load. The software tare
+    shifts the published range by its offset (the node's diagnostics report it shifted)."""
+    sens = validate_sensitivities(sensitivities)
+    return (counts_to_wrench((0,) * 6, sens), counts_to_wrench((COUNT_MAX,) * 6, sens))
+
+
 def counts_in_range(counts: Sequence[int]) -> bool:
     """True when every count is one a 14-bit DynPick can report (0..COUNT_MAX).
 

@@ -34,6 +34,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+from ft_sensor_node import dynpick_protocol as proto
 from ft_sensor_node.dynpick_driver import Sample
 from ft_sensor_node.plausibility import DEFAULT_MAX_FORCE_RATE_N_S, DEFAULT_MAX_TORQUE_RATE_NM_S
 from ft_sensor_node.sensor_loop import (DEFAULT_CONTINUOUS_RATE_HZ, DEFAULT_MAX_SAMPLE_AGE_S,
@@ -261,6 +262,14 @@ class FtSensorNode(Node):
             status.level = DiagnosticStatus.OK
             status.message = "streaming"
         off = self.tare.offset
+        # what a reading can be at most, as published (tare applied): a consumer (the
+        # identification) refuses a window that sits at either end, where the ADC saturates
+        if st.device:
+            low, high = proto.measuring_range(st.device.sensitivities)
+            rng = {"range_min": ",".join(f"{lo - o:.6g}" for lo, o in zip(low, off)),
+                   "range_max": ",".join(f"{hi - o:.6g}" for hi, o in zip(high, off))}
+        else:
+            rng = {"range_min": "", "range_max": ""}
         values = {
             "port": st.port, "connected": str(st.connected), "continuous": str(st.continuous),
             "rate_hz_target": f"{self.loop.rate_hz:g}", "rate_hz_measured": f"{self._rate_measured:.2f}",
@@ -282,6 +291,7 @@ class FtSensorNode(Node):
             "input_backlog_bytes": str(st.input_backlog_bytes),
             "sensitivities": ",".join(f"{s:g}" for s in st.device.sensitivities) if st.device else "",
             "tare_offset": ",".join(f"{o:.6g}" for o in off),
+            **rng,
         }
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         arr = DiagnosticArray()

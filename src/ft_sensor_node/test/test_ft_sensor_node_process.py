@@ -34,6 +34,12 @@ def _node(procs, port, *params, name="ft_sensor"):
     return procs.python(*args, name=name)
 
 
+def _ranges_are(values, low, high, tol=None):
+    got_low = [float(v) for v in values["range_min"].split(",")]
+    got_high = [float(v) for v in values["range_max"].split(",")]
+    assert _close(got_low, low, tol) and _close(got_high, high, tol), (values["range_min"], values["range_max"])
+
+
 def _diag(diags):
     values = {kv.key: kv.value for kv in diags[-1][1].status[0].values}
     return diags[-1][1].status[0].level, values
@@ -87,6 +93,8 @@ def test_values_faults_and_tare(procs, ros_probe, emu):
         time.sleep(0.1)
     assert int(values["frames_garbled"]) >= 5 and int(values["timeouts"]) >= 1
     assert values["connected"] == "True" and level == DiagnosticStatus.OK, str(values)
+    # the range a reading can have: the 14-bit counts 0 and 0x3FFF, 8192 the zero (no tare yet)
+    _ranges_are(values, [-8192 / s for s in SENS], [8191 / s for s in SENS])
 
     # tare: the offset is the applied load, so the output goes to zero
     result = ros_probe.call(Trigger, "/ft_sensor/tare", Trigger.Request())
@@ -95,6 +103,12 @@ def test_values_faults_and_tare(procs, ros_probe, emu):
     assert ros_probe.wait_for(got, n1 + 20, 5)
     for _, m in ros_probe.snapshot(got)[n1 + 5:]:
         assert _close(_vec(m), (0,) * 6, [0.05] * 3 + [0.002] * 3)
+    # ... and the published range moves with it: the sensor saturates where it did
+    n2 = len(ros_probe.snapshot(diags))
+    assert ros_probe.wait_for(diags, n2 + 1, 5)
+    _, values = _diag(ros_probe.snapshot(diags))
+    _ranges_are(values, [-8192 / s - w for s, w in zip(SENS, want)], [8191 / s - w for s, w in zip(SENS, want)],
+                tol=[0.05] * 3 + [0.002] * 3)
 
 
 def test_disconnect_then_reconnect(procs, ros_probe, emu):
