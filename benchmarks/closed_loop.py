@@ -7,15 +7,18 @@ protocol of the simulated cell, and what each run showed.
 
 Per built-in product, 12 scenarios (``SCENARIOS``): CoG offsets of 5 to 25 mm in different
 directions at every stage, every stage's mass +40 % and -40 %, one hand at 10 % of its suction,
-a component 40 % heavier than stated, and two combinations (``HARD`` adds two harder ones, run
-by name: 2.5 times the mass with 25 mm, and the weak hand with 25 mm). Each is a scenario file
-(cell_twin.scenario: the twin's truth only) written under OUT/scenarios/. One layout per product
+a component 40 % heavier than stated, and two combinations. ``HARD`` adds harder ones, run by
+name: 2.5 times the mass with 25 mm, the weak hand with 25 mm, two weak hands, hand 3 at 5 %, and
++40 % mass with a 30-40 mm CoG shift from stage 1 on (``LATE``: stage 0 as its file). The shaver
+stands on three hands along one line and is put on them before the first vacuum: its CoG offsets
+across that line (y) start at stage 1 (``ACROSS_THE_LINE_FROM_STAGE_1``), the x part at stage 0.
+Each is a scenario file (cell_twin.scenario: the twin's truth only) written under OUT/scenarios/. One layout per product
 is planned once with the quick budget (OUT/layouts/, reused when present) so open and closed loop
 run the same layout. Each run is ``python -m cell_bringup.demo --quick --layout L --scenario S``
 (closed: ``--closed-loop --auto-repair``), its summary.json read back.
 
 Per run it reports: the identification error (largest |mass error| and CoG x, y error over the
-stages, identified against the twin's truth), whether a repair was made, the hands moved, the
+stages, identified against the twin's truth), whether a repair was made, the hands moved, re-modelled and retracted, the
 repair time (the seven-step hand-over), the twin's support losses outside the directional tests
 (a loss whose time falls outside every directional trial's active interval, 2 s after it
 included), and the failed trials. The markdown table goes to OUT/closed_loop.md (and stdout),

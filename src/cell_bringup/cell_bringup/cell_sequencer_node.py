@@ -461,7 +461,9 @@ class CellSequencerNode(Node):
         to it then is never answered; vacuum on is safe to ask for twice."""
         for attempt in range(1, attempts + 1):
             try:
-                return wait_for_future(self.grip.send_goal_async(Grip.Goal(grip=True)), answer_s,
+                # a hand a repair retracted cannot seal: the grip asks for the others
+                goal = Grip.Goal(grip=True, hand_ids=self.repair_step.grip_hand_ids())
+                return wait_for_future(self.grip.send_goal_async(goal), answer_s,
                                        f"the fixture/grip goal response before {trial.name} #{trial.trial}")
             except TimeoutError as exc:
                 if attempt == attempts:

@@ -138,6 +138,10 @@ class RepairStep:
         self.vacuum_losses: list[tuple[int, int]] = []
         self.excused = False
         self.stage = 0
+        #: hands a repair lowered out of contact (the layout's ``retracted_hands``): they cannot
+        #: seal, so every grip from then on asks for the others only
+        self.retracted: set[int] = set()
+        self._applying: Optional[dict] = None        # the repaired layout while its hand-over runs
 
     def _on_layout(self, msg: FixtureLayout) -> None:
         with self._cond:
@@ -154,6 +158,16 @@ class RepairStep:
         """Hands that lost vacuum outside the directional tests, so far."""
         with self._cond:
             return sorted({h for _, h in self.vacuum_losses})
+
+    def grip_hand_ids(self) -> list[int]:
+        """The hands a grip asks for (Grip ``hand_ids``; empty = all): every hand of the layout in
+        force but the retracted ones (during a hand-over: the repaired layout's)."""
+        layout = self._applying or self.current_layout()
+        out = set(self.retracted) if self._applying is None else \
+            {int(h) for h in self._applying.get("retracted_hands") or []}
+        if not out or layout is None:
+            return []
+        return sorted(int(h["id"]) for h in layout["hands"] if int(h["id"]) not in out)
 
     def current_layout(self) -> Optional[dict]:
         with self._cond:
@@ -175,11 +189,16 @@ class RepairStep:
         decision = RepairDecision(stage, "none" if action == "none" else "stop", why,
                                   [int(h) for h in result.moved_hands], repaired, check_s)
         if action == "apply":
-            decision.outcome = apply_repair(self, self.product, stage, repaired, self.lift_m)
+            self._applying = repaired
+            try:
+                decision.outcome = apply_repair(self, self.product, stage, repaired, self.lift_m)
+            finally:
+                self._applying = None
             decision.action = "repaired" if decision.outcome.success else "stop"
             if decision.outcome.success:
                 with self._cond:
                     self.vacuum_losses = losses_after_repair(self.vacuum_losses, repaired)
+                self.retracted = {int(h) for h in repaired.get("retracted_hands") or []}
             if not decision.outcome.success:
                 decision.reason = f"the repair could not be applied: {why}"
         self.decisions.append(decision)
@@ -230,7 +249,8 @@ class RepairStep:
         return self._record_baseline()
 
     def fixture_grip(self) -> None:
-        result = self._result(self.grip, Grip.Goal(grip=True), 30.0, topics.FIXTURE_GRIP)
+        result = self._result(self.grip, Grip.Goal(grip=True, hand_ids=self.grip_hand_ids()), 30.0,
+                              topics.FIXTURE_GRIP)
         if not result.success:
             raise RuntimeError(f"grip failed: {result.message}")
 

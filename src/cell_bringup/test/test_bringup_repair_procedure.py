@@ -107,3 +107,19 @@ def test_a_new_balloon_is_no_longer_weak_but_a_moved_or_retracted_hand_is():
     assert losses_after_repair(losses, {"changed_models": [], "moved_hands": [2],
                                         "retracted_hands": [3]}) == losses
     assert losses_after_repair(losses, None) == losses
+
+
+def test_a_grip_after_a_retraction_asks_for_the_hands_in_contact_only():
+    import threading
+
+    from cell_bringup.repair_step import RepairStep
+
+    step = RepairStep.__new__(RepairStep)            # the bookkeeping only: no node, no clients
+    step._cond, step._layout_msg, step.retracted, step._applying = threading.Condition(), None, set(), None
+    layout = {"hands": [{"id": 1}, {"id": 2}, {"id": 3}]}
+    step.current_layout = lambda: layout
+    assert step.grip_hand_ids() == []                                 # nothing retracted: all hands
+    step._applying = {"hands": layout["hands"], "retracted_hands": [2]}  # the hand-over's own grip
+    assert step.grip_hand_ids() == [1, 3]
+    step._applying, step.retracted = None, {2}                        # every later grip
+    assert step.grip_hand_ids() == [1, 3]
