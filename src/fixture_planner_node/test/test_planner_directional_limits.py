@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cell_description.hands import DEFAULT_FRICTION, hand_catalogue
+from cell_description.vocabulary import ROTATION, TRANSLATION
 from fixture_planner_node.physics import directional_limits as dl
 from fixture_planner_node.resolve import load_evaluator
 
@@ -177,15 +178,41 @@ def test_a_turn_about_a_horizontal_axis_above_the_pads_drags_them_sideways():
     k_bend theta. The tool's load per N*m about the TCP: force 3 k_lat h / (3 k_lat h^2 + 3 k_bend)
     along +y, no axial force (the pads lie on the axis' vertical plane)."""
     h = 0.04
-    force, moment = dl.rotation_load((1.0, 0.0, 0.0), np.array([0.0, 0.0, h]), LINE, np.ones(3, bool), COMPLIANCE)
-    assert moment == pytest.approx([1.0, 0.0, 0.0], abs=1e-12)
-    assert force == pytest.approx([0.0, K_LAT * h / (K_LAT * h * h + K_BEND), 0.0], rel=1e-12, abs=1e-12)
+    load = dl.kinematic_load(ROTATION, (1.0, 0.0, 0.0), np.array([0.0, 0.0, h]), LINE, np.ones(3, bool), COMPLIANCE)
+    assert load.moment == pytest.approx([1.0, 0.0, 0.0], abs=1e-12)
+    per_nm = K_LAT * h / (K_LAT * h * h + K_BEND)
+    assert load.force == pytest.approx([0.0, per_nm, 0.0], rel=1e-12, abs=1e-12)
+    assert load.lateral == pytest.approx(np.tile([0.0, -per_nm / 3, 0.0], (3, 1)), rel=1e-12, abs=1e-12)
     # about z through a TCP above the middle pad: the outer pads are dragged along -y and +y
     # (their forces cancel), the torsion adds k_tors per hand
-    force, moment = dl.rotation_load((0.0, 0.0, 1.0), np.array([0.0, 0.0, h]), LINE, np.ones(3, bool), COMPLIANCE)
-    assert force == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)
+    load = dl.kinematic_load(ROTATION, (0.0, 0.0, 1.0), np.array([0.0, 0.0, h]), LINE, np.ones(3, bool), COMPLIANCE)
+    assert load.force == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)
+    per_nm = 1.0 / (2 * K_LAT * 0.05 ** 2 + 3 * K_TORS)
+    assert load.twist == pytest.approx([-K_TORS * per_nm] * 3, rel=1e-12)
     with pytest.raises(ValueError, match="no active hand"):
-        dl.rotation_load((1.0, 0.0, 0.0), np.zeros(3), LINE, np.zeros(3, bool), COMPLIANCE)
+        dl.kinematic_load(ROTATION, (1.0, 0.0, 0.0), np.zeros(3), LINE, np.zeros(3, bool), COMPLIANCE)
+
+
+def test_a_sideways_move_of_the_held_product_shears_the_pads_without_tilting_them():
+    """With the grip holding the orientation, a move along x shears every pad by the same
+    distance: per newton along x each hand carries k_lat_i / sum k_lat, and the normal forces keep
+    the weight's share, so the push slips where the first hand's shear reaches its friction
+    mu (M g / 3 + F_cap): for three equal hands at 3 mu (M g / 3 + F_cap), the paper's reading's
+    value at the CoG height, however high the TCP."""
+    k = COMPLIANCE.copy()
+    load = dl.kinematic_load(TRANSLATION, (1.0, 0.0, 0.0), np.array([0.0, 0.0, 0.06]), _triangle(), np.ones(3, bool), k)
+    assert load.force == pytest.approx([1.0, 0.0, 0.0])
+    assert load.lateral == pytest.approx(np.tile([-1 / 3, 0.0, 0.0], (3, 1)))
+    lim = {d.direction: d for d in dl.directional_limits(
+        mass=MASS, g0=G0, d_g=(0.0, 0.0, -1.0), cog=np.array([0.0, 0.0, 0.01]), grip=np.array([0.0, 0.0, 0.06]),
+        positions=_triangle(), active=np.ones(3, bool), r_suc=np.full(3, R_SUC), f_cap=np.full(3, F_CAP),
+        t_cap=np.full(3, T_CAP), mu=np.full(3, MU), compliance=k, directions=("x-p", "y-n"))}
+    for d in ("x-p", "y-n"):
+        assert lim[d].check == "slip"
+        assert lim[d].limit == pytest.approx(MU * (MASS * G0 + 3 * F_CAP), rel=1e-6)
+    # a free force at that height (the paper's reading) tilts the product and parts a hand first
+    free = _limits(grip_z=0.06)["x-p"]
+    assert free.limit < lim["x-p"].limit
 
 
 def _line_limits(**kw):
@@ -226,8 +253,10 @@ def test_layout_limits_use_the_catalogue_compliance_where_every_model_has_it(eva
     mdl = [ev.models.index(m) for m in ("SGB20", "SGB40", "SGB20")]
     turn = {d.direction: d for d in dl.layout_directional_limits(ev, pos, mdl, alpha_sf=1.0)[0]}
     pure = {d.direction: d for d in dl.layout_directional_limits(ev, pos, mdl, alpha_sf=1.0, compliance=False)[0]}
-    for d in ("x-p", "y-n", "z-p"):                 # translations do not depend on it
-        assert turn[d].limit == pytest.approx(pure[d].limit)
+    # along x the held product shears the pads (the SGB20s, stiff as the SGB40 at a quarter of
+    # its suction, slip first); along y its free reading tilts it off its hands first
+    assert turn["x-p"].check == "slip" and turn["x-p"].hand in (0, 2) and turn["x-p"].limit < pure["x-p"].limit
+    assert pure["y-p"].check == "tension" and turn["y-p"].check == "slip"
     for d in ("b-p", "c-p", "c-n"):                 # a turn about a horizontal axis pulls sideways
         assert np.linalg.norm(turn[d].force) > 1.0 and pure[d].force == (0.0, 0.0, 0.0)
     assert np.linalg.norm(dl.sensor_point()) > 0.1  # the packaged cell's sensor is under the fixture

@@ -7,28 +7,32 @@ rotation axis (``a-p`` .. ``c-n``, about z, y, x) until the fixture gives way. T
 is the largest load ``lam`` along the test's unit vector ``u`` (object frame) that every check
 still passes, with the product's weight acting too:
 
-- translation: a force ``lam u`` [N] at the grip point g, i.e. the external wrench
-  ``[M g0 d_g + lam u; (g - C) x lam u]`` about the CoG C (Eq. ``external_wrench``);
-- rotation: the tool turns the gripped product about an axis ``u`` through the grip point (the
-  TCP). With the hands' compliance known (the catalogue's assumed stiffnesses,
-  :func:`rotation_load`), the load is the wrench a small turn about that axis puts on the hands:
-  each hand is dragged by ``theta u x (p_i - g)`` (sideways by the TCP's height above it, axially
-  by its distance from the axis) and its balloon pushes back, so a turn about a horizontal axis
-  above the pads brings a lateral force with its moment. ``lam`` is the moment about the TCP along
-  ``u`` [N*m]. Without compliance: a pure moment ``lam u`` (the paper's reading).
+- the paper's reading (no compliance given): a translation is a force ``lam u`` [N] at the grip
+  point g, i.e. the external wrench ``[M g0 d_g + lam u; (g - C) x lam u]`` about the CoG C
+  (Eq. ``external_wrench``); a rotation a pure moment ``lam u`` [N*m];
+- the cell's reading (the hands' compliance given, :func:`kinematic_load`): the iiwa is
+  position-controlled and its gripper holds the product stiffly, so a test is a motion of the TCP
+  (a translation, or a turn about the axis ``u`` through g) and the load is what the balloons'
+  compliance pushes back with. A sideways move drags every pad sideways with no tilt (the grip
+  holds the orientation); a turn about a horizontal axis drags the pads sideways by the TCP's
+  height above them, which brings a lateral force with the moment. ``lam`` is the force along
+  ``u`` [N] or the moment about the TCP along ``u`` [N*m]. The hands' shear forces are then known
+  per hand and act at the pads.
 
 The checks, on the evaluator's own allocation (:func:`allocation.contact_demands`: the paper's
 minimum-norm point forces, the discs' bending where those cannot balance the load):
 
 - ``tension``: every active hand ``f_i >= -F_suc / alpha_sf``;
 - ``bending``: a disc carrying a moment stays under ``(f_i + F_suc / alpha_sf) R_suc``;
-- ``torsion``: without slip (the paper's model) the moment about z shared equally,
+- ``torsion``: with compliance, each hand's disc torque within its ``T_suc``; without slip (the
+  paper's model) the moment about z shared equally,
   ``|M_z| / n <= min T_suc`` (the evaluator's torsion rule); with slip, the product turns about
   the grip point and each hand resists with ``T_suc_i`` plus its friction
   ``mu_i max(f_i + F_suc_i / alpha_sf, 0)`` on its lever arm to the grip point;
 - ``slip`` (with ``slip=True``): the shear ``|F_xy|`` stays under
   ``sum_i mu_i max(f_i + F_suc_i / alpha_sf, 0)`` (:func:`shear_capacity`; ``mu_i`` the
-  catalogue's ``mu_s``, an assumption). Shear and twist are checked apart, not combined.
+  catalogue's ``mu_s``, an assumption); with compliance each hand's shear against its own
+  ``mu_i max(f_i + F_suc_i / alpha_sf, 0)``. Shear and twist are checked apart, not combined.
 - ``tipping``: the nominal CoG's tipping margin (geometric, load-independent): a stage that fails
   it has a limit of 0. Under a load, losing the support by tipping is a hand in tension beyond
   its suction, which ``tension`` covers.
@@ -65,7 +69,9 @@ class DirectionalLimit:
     Attributes:
         direction: ``x-p`` .. ``c-n``. resistance: ``"F"`` (limit in N) or ``"M"`` (N*m).
         limit: the largest load along the test that passes every check (``inf``: none fails up to
-            :data:`LAM_MAX`; 0: the stage fails under its own weight or its tipping margin).
+            :data:`LAM_MAX`; 0: the stage fails under its own weight or its tipping margin); with
+            compliance, the load the motion would bring with every pad still stuck (the tool's
+            load itself, with the pads that slid at their friction, is ``force``/``moment``).
         check: the check that fails first beyond the limit (``tension``, ``bending``, ``torsion``,
             ``slip``, ``tipping``, ``weight`` (fails at zero load), or ``None``).
         hand: index 0..2 of the hand that fails (``None`` for a global check).
@@ -133,17 +139,39 @@ def grip_point(vertices: np.ndarray, faces: np.ndarray, xy: Sequence[float]) -> 
     return np.array([x, y, float(z[inside].max())])
 
 
-def rotation_load(unit: Sequence[float], grip: np.ndarray, positions: np.ndarray, active: np.ndarray,
-                  compliance: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """The tool's load per N*m of a turn about the axis ``unit`` through ``grip``: (force (3,) [N],
-    moment about ``grip`` (3,) [N*m]), scaled so that the moment along ``unit`` is 1.
+@dataclass(frozen=True)
+class KinematicLoad:
+    """The tool's load per unit of a test (per N along its axis, per N*m about it) when the tool
+    moves the gripped product and the hands' compliance resists (:func:`kinematic_load`).
 
-    A turn ``theta`` moves hand i's contact at ``p_i`` by ``theta u x (p_i - g)``; its balloon
-    pushes back with its axial stiffness along the pad axis (z) and its lateral stiffness across
-    it, and its disc resists the turn itself with its bending (tilt) and torsional stiffness. The
-    tool's load is the opposite of that reaction (quasi-static; the weight is balanced apart).
+    Attributes:
+        force (3,) [N] and moment about the grip point (3,) [N*m]: the tool's load on the product.
+        lateral (3, 3) [N]: each hand's shear force on the product (zero rows for inactive hands).
+        twist (3,) [N*m]: each hand's disc torque on the product about its axis.
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    lateral: np.ndarray
+    twist: np.ndarray
+
+
+def kinematic_load(kind: str, unit: Sequence[float], grip: np.ndarray, positions: np.ndarray,
+                   active: np.ndarray, compliance: np.ndarray) -> KinematicLoad:
+    """The load of a test whose tool moves the gripped product, against the hands' compliance.
+
+    The tool is position-controlled and holds the product stiffly, so a test is a motion: a
+    translation ``s u`` moves every contact by ``s u``; a turn ``theta`` about the axis ``u``
+    through the grip point ``g`` moves hand i's contact at ``p_i`` by ``theta u x (p_i - g)``
+    (sideways by the TCP's height above it, axially by its distance from the axis) and tilts or
+    twists its disc by ``theta u``. Each balloon pushes back with its axial stiffness along the pad
+    axis (z), its lateral stiffness across it, and its disc's bending and torsional stiffness; the
+    tool's load is the opposite of that reaction (quasi-static; the weight is balanced apart),
+    scaled so that its force along ``u`` (translation) or its moment about the TCP along ``u``
+    (rotation) is 1.
 
     Args:
+        kind: :data:`cell_description.vocabulary.TRANSLATION` or a rotation; unit (3,) the axis;
         positions (3, 3) [m]; active (3,) bool; compliance (3, 4): per hand axial, lateral [N/m],
         bending, torsional [N*m/rad] stiffness (:attr:`cell_description.hands.HandModel.compliance`).
     """
@@ -152,52 +180,65 @@ def rotation_load(unit: Sequence[float], grip: np.ndarray, positions: np.ndarray
     k = np.asarray(compliance, float)
     z = np.array([0.0, 0.0, 1.0])
     force, moment = np.zeros(3), np.zeros(3)
+    lateral, twist = np.zeros((3, 3)), np.zeros(3)
     for i in np.flatnonzero(np.asarray(active, bool)):
         arm = np.asarray(positions[i], float) - g
-        d = np.cross(u, arm)
-        react = -(k[i, 1] * (d - d[2] * z) + k[i, 0] * d[2] * z)
-        force -= react
-        moment -= np.cross(arm, react) - (k[i, 2] * (u - u[2] * z) + k[i, 3] * u[2] * z)
-    about_axis = float(moment @ u)
-    if about_axis <= 0.0:
-        raise ValueError("rotation_load: no active hand resists the turn")
-    return force / about_axis, moment / about_axis
+        move, turn = (u, np.zeros(3)) if kind == TRANSLATION else (np.cross(u, arm), u)
+        push = -(k[i, 1] * (move - move[2] * z) + k[i, 0] * move[2] * z)       # the pad on the product
+        disc = -(k[i, 2] * (turn - turn[2] * z) + k[i, 3] * turn[2] * z)
+        force -= push
+        moment -= np.cross(arm, push) + disc
+        lateral[i] = push - push[2] * z
+        twist[i] = disc[2]
+    scale = float((force if kind == TRANSLATION else moment) @ u)
+    if scale <= 0.0:
+        raise ValueError("kinematic_load: no active hand resists the motion")
+    return KinematicLoad(force / scale, moment / scale, lateral / scale, twist / scale)
 
 
 def load_wrench(kind: str, unit: Sequence[float], lam: np.ndarray, mass: float, g0: float,
                 d_g: Sequence[float], cog: np.ndarray, grip: np.ndarray,
-                rotation: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> np.ndarray:
-    """(L, 6) external wrenches about the CoG for loads ``lam`` (L,) along a test; ``rotation``:
-    :func:`rotation_load`'s (force, moment about the grip) per unit load (``None``: a pure moment)."""
+                load: Optional[KinematicLoad] = None) -> np.ndarray:
+    """(L, 6) external wrenches about the CoG for loads ``lam`` (L,) along a test (``load``: the
+    test against the hands' compliance, else a force at the grip point or a pure moment)."""
     lam = np.asarray(lam, float)[:, None]
     weight = mass * g0 * np.asarray(d_g, float)[None, :]
-    f_unit, m_unit = tool_load(kind, unit, rotation)
+    f_unit, m_unit = tool_load(kind, unit, load)
     force = weight + lam * f_unit[None]
     moment = lam * (m_unit + np.cross(np.asarray(grip, float) - np.asarray(cog, float), f_unit))[None]
     return np.concatenate([force, moment], axis=1)
 
 
-def tool_load(kind: str, unit: Sequence[float], rotation: Optional[Tuple[np.ndarray, np.ndarray]] = None
+def tool_load(kind: str, unit: Sequence[float], load: Optional[KinematicLoad] = None
               ) -> Tuple[np.ndarray, np.ndarray]:
     """The tool's load per unit ``lam`` of a test: (force (3,), moment about the grip point (3,))."""
+    if load is not None:
+        return np.asarray(load.force, float), np.asarray(load.moment, float)
     u = np.asarray(unit, float)
-    if kind == TRANSLATION:
-        return u, np.zeros(3)
-    if rotation is None:
-        return np.zeros(3), u
-    return np.asarray(rotation[0], float), np.asarray(rotation[1], float)
+    return (u, np.zeros(3)) if kind == TRANSLATION else (np.zeros(3), u)
 
 
-def _failures(lam, kind, unit, *, mass, g0, d_g, cog, grip, pos_xy, active, r_suc, f_cap, t_cap, mu,
-              det_tol, slip: bool, rotation=None):
-    """Per load in ``lam`` (L,): (L, 4) failed checks (CHECKS order) and (L, 4) failing hand."""
-    w = load_wrench(kind, unit, lam, mass, g0, d_g, cog, grip, rotation)    # (L, 6)
+def _failures(lam, kind, unit, *, mass, g0, d_g, cog, grip, positions, active, r_suc, f_cap, t_cap, mu,
+              det_tol, slip: bool, load: Optional[KinematicLoad] = None):
+    """Per load in ``lam`` (L,): (L, 4) failed checks (CHECKS order), (L, 4) failing hand and
+    (L, 3) each hand's friction capacity ``mu_i max(f_i + F_cap_i, 0)`` [N].
+
+    With a :class:`KinematicLoad` the hands' shear forces are known: they act at the pads, so
+    their moment about the CoG is theirs, not the normal forces' (the allocation balances the rest),
+    and each hand is checked on its own: its shear against its friction, its disc torque against
+    its T_suc (as the twin's seals are)."""
+    pos_xy = positions[:, :2]
+    w = load_wrench(kind, unit, lam, mass, g0, d_g, cog, grip, load)        # (L, 6)
+    w_alloc = w[:, 2:5]
+    if load is not None:
+        sheared = np.cross(positions - np.asarray(cog, float)[None], load.lateral).sum(axis=0)
+        w_alloc = w_alloc + np.asarray(lam, float)[:, None] * np.array([0.0, sheared[0], sheared[1]])[None]
     d = pos_xy - np.asarray(cog, float)[None, :2]                            # (3, 2)
     dx, dy = d[None, None, :, 0], d[None, None, :, 1]                        # (1, 1, 3)
     act = np.asarray(active, bool)[None]
     P = allocation.min_norm_pinv(dx, dy, act[:, None, :], det_tol)
     out = allocation.contact_demands(P, dx, dy, act, np.asarray(r_suc, float)[None],
-                                     np.asarray(f_cap, float)[None], w[None, :, 2:5])
+                                     np.asarray(f_cap, float)[None], w_alloc[None])
     f = out["f"][0, 0]                                                       # (L, 3)
     L = len(lam)
     fail = np.zeros((L, 4), bool)
@@ -208,9 +249,9 @@ def _failures(lam, kind, unit, *, mass, g0, d_g, cog, grip, pos_xy, active, r_su
     # suction: "tension" (the discs cannot rescue a hand at its suction limit, its bending
     # capacity is ~0 there); otherwise the discs' own tension, else their bending.
     bad = ~out["force_ok"][0, 0]
-    f_pt = -(w[:, 2:5] @ P[0, 0].T)                                           # (L, 3)
-    res = allocation.reduced_residual(dx[0, 0], dy[0, 0], active, f_pt, w[:, 2:5])
-    exact = (np.abs(res) <= 1e-6 * (1.0 + np.abs(w[:, 2:5]))).all(axis=1)
+    f_pt = -(w_alloc @ P[0, 0].T)                                             # (L, 3)
+    res = allocation.reduced_residual(dx[0, 0], dy[0, 0], active, f_pt, w_alloc)
+    exact = (np.abs(res) <= 1e-6 * (1.0 + np.abs(w_alloc))).all(axis=1)
     pt_bad = ~at_least(f_pt, low[None])
     disc_bad = ~at_least(f, low[None])
     by_tension = bad & ((exact & pt_bad.any(axis=1)) | disc_bad.any(axis=1))
@@ -222,7 +263,24 @@ def _failures(lam, kind, unit, *, mass, g0, d_g, cog, grip, pos_xy, active, r_su
     fail[:, 1] = bad & ~by_tension
     hand[:, 1] = np.argmax(b_bad, axis=1)
     mz = np.abs(w[:, 5])
-    if slip:
+    caps = mu[None] * np.maximum(f + f_cap[None], 0.0)                      # (L, 3) each hand's friction
+    if load is not None:
+        lam_ = np.asarray(lam, float)[:, None]
+        twist_bad = ~at_most(lam_ * np.abs(load.twist)[None], t_cap[None]) & active[None]
+        fail[:, 2] = twist_bad.any(axis=1)
+        hand[:, 2] = np.argmax(twist_bad, axis=1)
+        if slip:
+            # the motion sets each pad's shear (the hands do not share it): a pad whose shear
+            # passes its friction slides, and the product slips off its support once two pads
+            # have slid (all of them where fewer are active), the twin's rule
+            # (cell_twin.support, "slip")
+            shear = lam_ * np.linalg.norm(load.lateral, axis=1)[None]
+            slid = ~at_most(shear, caps) & active[None]
+            need = min(2, int(active.sum()))
+            fail[:, 3] = slid.sum(axis=1) >= need
+            ratio = np.where(active[None], shear / np.maximum(caps, 1e-300), -np.inf)
+            hand[:, 3] = np.argsort(-ratio, axis=1)[:, need - 1]
+    elif slip:
         # the tool turns the product about the grip point: each hand resists with its suction
         # torque and with its friction on the lever arm to the grip point
         arm = np.hypot(pos_xy[:, 0] - grip[0], pos_xy[:, 1] - grip[1])
@@ -236,7 +294,7 @@ def _failures(lam, kind, unit, *, mass, g0, d_g, cog, grip, pos_xy, active, r_su
         t_lim = np.min(np.where(active, t_cap, np.inf))
         fail[:, 2] = ~at_most(mz / n, t_lim)
         hand[:, 2] = int(np.argmin(np.where(active, t_cap, np.inf)))
-    return fail, hand
+    return fail, hand, caps
 
 
 def directional_limits(*, mass: float, g0: float, d_g: Sequence[float], cog: np.ndarray, grip: np.ndarray,
@@ -254,16 +312,16 @@ def directional_limits(*, mass: float, g0: float, d_g: Sequence[float], cog: np.
         det_tol: the evaluator's ``physics.det_tol_m2``; tip_ok: the stage passes its tipping margin.
         slip: include the slip check (else the paper's checks only).
         directions: a subset of the test names (default all 11, in table order).
-        compliance: (3, 4) the hands' stiffnesses (:func:`rotation_load`); ``None``: a rotation is a
-            pure moment.
+        compliance: (3, 4) the hands' stiffnesses: each test is the tool's motion against them
+            (:func:`kinematic_load`); ``None``: a force at the grip point or a pure moment.
 
     Returns:
         one :class:`DirectionalLimit` per test.
     """
-    pos_xy = np.asarray(positions, float)[:, :2]
+    positions = np.asarray(positions, float)
     active = np.asarray(active, bool)
     kw = dict(mass=mass, g0=g0, d_g=d_g, cog=np.asarray(cog, float), grip=np.asarray(grip, float),
-              pos_xy=pos_xy, active=active, r_suc=np.asarray(r_suc, float), f_cap=np.asarray(f_cap, float),
+              positions=positions, active=active, r_suc=np.asarray(r_suc, float), f_cap=np.asarray(f_cap, float),
               t_cap=np.asarray(t_cap, float), mu=np.asarray(mu, float), det_tol=det_tol, slip=slip)
     want = set(directions) if directions is not None else None
     res = []
@@ -273,17 +331,16 @@ def directional_limits(*, mass: float, g0: float, d_g: Sequence[float], cog: np.
         if not active.any() or not tip_ok:
             res.append(DirectionalLimit(t.name, t.resistance, 0.0, "tipping" if active.any() else "weight", None))
             continue
-        rot = (rotation_load(t.unit, kw["grip"], np.asarray(positions, float), active, compliance)
-               if t.kind != TRANSLATION and compliance is not None else None)
-        lim = _limit(t, rot, ramp_steps, bisect_steps, kw)
-        res.append(lim)
+        load = (None if compliance is None else
+                kinematic_load(t.kind, t.unit, kw["grip"], positions, active, compliance))
+        res.append(_limit(t, load, ramp_steps, bisect_steps, kw))
     return res
 
 
-def _limit(t, rot, ramp_steps: int, bisect_steps: int, kw) -> DirectionalLimit:
+def _limit(t, load, ramp_steps: int, bisect_steps: int, kw) -> DirectionalLimit:
     """One test's limit: the first failing load on the ramp, refined by bisection."""
     lam = np.linspace(0.0, LAM_MAX[t.resistance], ramp_steps + 1)
-    fail, hand = _failures(lam, t.kind, t.unit, rotation=rot, **kw)
+    fail, hand, _ = _failures(lam, t.kind, t.unit, load=load, **kw)
     bad = fail.any(axis=1)
     if not bad.any():
         return DirectionalLimit(t.name, t.resistance, float("inf"), None, None)
@@ -293,16 +350,27 @@ def _limit(t, rot, ramp_steps: int, bisect_steps: int, kw) -> DirectionalLimit:
     lo, hi = lam[k - 1], lam[k]
     for _ in range(bisect_steps):
         mid = 0.5 * (lo + hi)
-        if _failures(np.array([mid]), t.kind, t.unit, rotation=rot, **kw)[0].any():
+        if _failures(np.array([mid]), t.kind, t.unit, load=load, **kw)[0].any():
             hi = mid
         else:
             lo = mid
-    f_hi, h_hi = _failures(np.array([hi]), t.kind, t.unit, rotation=rot, **kw)
+    f_hi, h_hi, _ = _failures(np.array([hi]), t.kind, t.unit, load=load, **kw)
     c = int(np.argmax(f_hi[0]))
-    hnd = int(h_hi[0, c]) if h_hi[0, c] >= 0 and CHECKS[c] != "slip" else None
-    f_unit, m_unit = tool_load(t.kind, t.unit, rot)
+    hnd = int(h_hi[0, c]) if h_hi[0, c] >= 0 and (CHECKS[c] != "slip" or load is not None) else None
+    f_unit, m_unit = tool_load(t.kind, t.unit, load)
+    force, moment = lo * f_unit, lo * m_unit
+    if load is not None and kw["slip"]:
+        # a pad that slid before the limit carries its friction, not its elastic shear
+        caps = _failures(np.array([lo]), t.kind, t.unit, load=load, **kw)[2][0]
+        for i in np.flatnonzero(kw["active"]):
+            shear = lo * load.lateral[i]
+            size = float(np.linalg.norm(shear))
+            if size > caps[i]:
+                relief = shear * (1.0 - caps[i] / size)
+                force = force + relief
+                moment = moment + np.cross(kw["positions"][i] - kw["grip"], relief)
     return DirectionalLimit(t.name, t.resistance, float(lo), CHECKS[c], hnd,
-                            force=tuple(float(x) for x in lo * f_unit), moment=tuple(float(x) for x in lo * m_unit),
+                            force=tuple(float(x) for x in force), moment=tuple(float(x) for x in moment),
                             grip=tuple(float(x) for x in kw["grip"]))
 
 
@@ -313,9 +381,9 @@ def layout_directional_limits(evaluator, positions: np.ndarray, models: Sequence
     the 11 predicted limits of the layout ``positions`` (3, 3) [m] / ``models`` (3 indices).
 
     ``alpha_sf``: the suction safety factor of the capacities (default the configuration's; 1 gives
-    the physical capacity F_suc, what the twin's seals hold). ``compliance``: rotations as turns
-    about the TCP against the catalogue's assumed stiffnesses (:func:`rotation_load`), where every
-    model of the layout has them; else (or ``False``) pure moments."""
+    the physical capacity F_suc, what the twin's seals hold). ``compliance``: each test as the
+    tool's motion against the catalogue's assumed stiffnesses (:func:`kinematic_load`), where every
+    model of the layout has them; else (or ``False``) forces at the grip point and pure moments."""
     cfg = evaluator.config
     alpha = cfg.physics.alpha_sf if alpha_sf is None else float(alpha_sf)
     pos = np.asarray(positions, float)[None]
