@@ -159,7 +159,9 @@ def metrics(summary: dict) -> dict:
         if t is not None:
             mass_err.append(100.0 * (e["mass_kg"] / t["mass_kg"] - 1.0))
             cog_err.append(1000.0 * math.hypot(e["cog_m"][0] - t["cog_m"][0], e["cog_m"][1] - t["cog_m"][1]))
-    repairs = [s["message"] for s in summary["statuses"] if "repaired (" in s["message"]]
+    # the sequencer's decision "stage S: repaired (...)"; a stop quotes the planner's reason, which
+    # may say "repaired (...)" of a repair that could not be applied
+    repairs = [s["message"] for s in summary["statuses"] if re.match(r"stage \d+: repaired \(", s["message"])]
     stops = [s["message"] for s in summary["statuses"] if ": stopped: " in s["message"]]
     moved = sorted({int(h) for msg in repairs for grp in re.findall(r"hands \[([\d, ]*)\] move", msg)
                     for h in grp.split(",") if h.strip()})
@@ -183,10 +185,10 @@ def metrics(summary: dict) -> dict:
     # tests), apart from the cell's own timing faults on a busy machine (ft_timeout, bus_error ...)
     from cell_description.vocabulary import DIRECTIONAL_TESTS
     directional = {t.name for t in DIRECTIONAL_TESTS}
-    seal = [s["message"] for s in summary["statuses"]
+    seal = [s for s in summary["statuses"]
             if re.match(r"(\S+) #\d+: failed: .*vacuum_lost", s["message"])
             and s["message"].split(" #")[0] not in directional]
-    return {"failed_seal": len(seal),"mass_err_pct": max(mass_err, key=abs) if mass_err else None,
+    return {"failed_seal": len(seal), "failed_seal_stages": sorted({s["stage"] for s in seal}), "mass_err_pct": max(mass_err, key=abs) if mass_err else None,
             "cog_err_mm": max(cog_err) if cog_err else None, "refused": refused,
             "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved, "models_changed": models,
             "retracted": retracted,
@@ -229,6 +231,11 @@ def _hands(r: dict) -> str:
     return ", ".join(parts) or "-"
 
 
+def _seal(r: dict) -> str:
+    n = r.get("failed_seal", 0)
+    return f"{n}: stages {r['failed_seal_stages']}" if n and r.get("failed_seal_stages") else str(n)
+
+
 def table(rows: list, partial: bool, load: str) -> str:
     lines = [("Partial campaign: " if partial else "Campaign: ") + f"{len(rows)} runs; load at start: {load}", "",
              "| product | scenario | loop | mass err | CoG err [mm] | repair | hands moved | repair [s] | "
@@ -244,7 +251,7 @@ def table(rows: list, partial: bool, load: str) -> str:
                      f"{'yes' if r['repaired'] else ('stopped' if r['stopped'] else 'no')} | "
                      f"{_hands(r)} | {_fmt(r['repair_s'])} | {r['losses_outside']}"
                      f"{' (stages ' + str(r['losses_outside_stages']) + ')' if r['losses_outside'] else ''} | "
-                     f"{r['failed_trials']} ({r.get('failed_seal', 0)}) | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
+                     f"{r['failed_trials']} ({_seal(r)}) | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
     return "\n".join(lines) + "\n"
 
 
