@@ -198,6 +198,10 @@ class RepairStep:
             if decision.outcome.success:
                 with self._cond:
                     self.vacuum_losses = losses_after_repair(self.vacuum_losses, repaired)
+            current = self.current_layout()
+            if current is not None and not needs_change(current, repaired):
+                # the repaired layout is in force (also after a hand-over that failed past its
+                # reconfiguration): its retracted hands stay out of the grips
                 self.retracted = {int(h) for h in repaired.get("retracted_hands") or []}
             if not decision.outcome.success:
                 decision.reason = f"the repair could not be applied: {why}"
