@@ -314,7 +314,8 @@ class CellSequencerNode(Node):
                 self.get_logger().warning(f"{topics.DIAGNOSTICS}: {exc}", throttle_duration_sec=30.0)
                 continue
             old = self.weigher.sensor_range
-            if old is None or not (np.allclose(old.low, rng.low) and np.allclose(old.high, rng.high)):
+            if old is None or old.source != rng.source or not (np.allclose(old.low, rng.low)
+                                                                and np.allclose(old.high, rng.high)):
                 self.get_logger().info(f"F/T measuring range from {rng.source}: {np.round(rng.low, 4).tolist()} .. "
                                        f"{np.round(rng.high, 4).tolist()} (N, N*m)")
             self.weigher.sensor_range = rng

@@ -170,20 +170,23 @@ class PlannerNode(Node):
 
     def _on_adopt(self, msg: FixtureLayout) -> None:
         """Publish a layout the cell adopted (``planner/adopt_layout``: a repair being applied) on
-        ``fixture/layout``; one for another product, or with bad hands, is logged and dropped."""
+        ``fixture/layout``. One that does not fit the node's product is logged with its reason and
+        dropped, and the layout in force stays: another product's, not three hands with ids 1..3,
+        a position that is not finite or not on the product (its stage-0 candidate grid), a model
+        the product's table does not have (the checks of a ``layout_file``)."""
         from .conversions import msg_to_layout
         from .layout_io import layout_from_dict
+        from .validation import check_layout_fits
 
         try:
             data = msg_to_layout(msg)
-            name = data.get("product") or self._evaluator.product.name
-            if not self._evaluator.product.refers_to(str(name)) and str(name) != self._evaluator.product.name:
-                raise FixturePlannerError(f"product: the layout is for {name!r}, the node's product is "
-                                          f"{self._evaluator.product.name!r}")
+            data["product"] = data.get("product") or self._evaluator.product.name
             lay = layout_from_dict(data, topics.PLANNER_ADOPT_LAYOUT)
+            check_layout_fits(lay, self._evaluator)
             data["hands"] = lay.to_dict()["hands"]
         except (FixturePlannerError, ValueError, KeyError) as exc:
-            self.get_logger().error(f"{topics.PLANNER_ADOPT_LAYOUT}: layout dropped: {one_line(exc)}")
+            self.get_logger().error(f"{topics.PLANNER_ADOPT_LAYOUT}: layout dropped, the layout in force kept: "
+                                    f"{one_line(exc)}")
             return
         data["product"] = self._evaluator.product.name
         data["adopted"] = True
