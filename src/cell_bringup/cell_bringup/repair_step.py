@@ -189,6 +189,15 @@ class RepairStep:
         decision = RepairDecision(stage, "none" if action == "none" else "stop", why,
                                   [int(h) for h in result.moved_hands], repaired, check_s)
         if action == "apply":
+            # the arm refuses the hold while any fixture fault is active: clear the ones whose
+            # cause is gone first (the sequencer's re-grip does the same before every trial; a
+            # bus gap on a busy machine, cleared long since, stopped two hand-overs at their hold)
+            clear = getattr(self.node, "_clear_faults", None)
+            remaining = clear() if clear is not None else ""
+            if remaining:
+                decision.reason = f"the repair could not be applied: fixture faults remain: {remaining}: {why}"
+                self.decisions.append(decision)
+                return decision
             self._applying = repaired
             try:
                 decision.outcome = apply_repair(self, self.product, stage, repaired, self.lift_m)
