@@ -171,6 +171,23 @@ def metrics(summary: dict) -> dict:
     retracted = sorted({int(h) for msg in repairs for grp in re.findall(r"repaired \(retract ([\d+]+)", msg)
                         for h in grp.split("+") if h})
     times = [float(x) for msg in repairs for x in re.findall(r"repair applied in ([\d.]+) s", msg)]
+    # why each stop: the change the planner asked for and where its hand-over failed, or no repair
+    why_stopped = []
+    for msg in stops:
+        change = re.search(r"repaired \(([^;]*); cost", msg)
+        failed = re.search(r"repair failed at (\w+): (.*)", msg)
+        if failed:
+            code = re.search(r"bus_error|heartbeat_lost|client_lost|vacuum_lost|not holding|[a-z_]+_timeout",
+                             failed.group(2))
+            failed = (failed.group(1), code.group(0) if code else failed.group(2)[:30])
+        text = ("no feasible repair" if "no feasible repair" in msg else
+                "auto_repair off" if "auto_repair is off" in msg else
+                "faults remain" if "fixture faults remain" in msg else "")
+        if change:
+            text = (text + " " if text else "") + change.group(1)
+        if failed:
+            text += f", failed at {failed[0]} ({failed[1]})"
+        why_stopped.append(f"stage {msg.split(':')[0].split()[-1]}: {text or msg[:60]}")
     try:
         windows = directional_windows(Path(summary["bag"]))
     except Exception:  # noqa: BLE001 - no markers: every loss counts as outside
@@ -191,7 +208,7 @@ def metrics(summary: dict) -> dict:
     return {"failed_seal": len(seal), "failed_seal_stages": sorted({s["stage"] for s in seal}), "mass_err_pct": max(mass_err, key=abs) if mass_err else None,
             "cog_err_mm": max(cog_err) if cog_err else None, "refused": refused,
             "repaired": bool(repairs), "stopped": len(stops), "hands_moved": moved, "models_changed": models,
-            "retracted": retracted,
+            "retracted": retracted, "why_stopped": why_stopped,
             "repair_s": sum(times) if times else None, "losses_outside": len(outside),
             "losses_outside_stages": sorted({e["stage"] for e in outside}),
             "failed_trials": sum(s["failed"] for s in finals.values()),
@@ -228,6 +245,7 @@ def _hands(r: dict) -> str:
     parts = [f"moved {r['hands_moved']}"] if r.get("hands_moved") else []
     parts += [f"model {r['models_changed']}"] if r.get("models_changed") else []
     parts += [f"retracted {r['retracted']}"] if r.get("retracted") else []
+    parts += [f"stopped ({'; '.join(r['why_stopped'])})"] if r.get("why_stopped") else []
     return ", ".join(parts) or "-"
 
 
@@ -265,12 +283,19 @@ def main(argv=None) -> int:
     parser.add_argument("--list", action="store_true", help="print the scenarios and exit")
     parser.add_argument("--tabulate", nargs="+", type=Path, metavar="OUT",
                         help="no runs: the table again from these campaigns' closed_loop.json and run summaries")
+    parser.add_argument("--exclude", default="", metavar="RUN,...",
+                        help="with --tabulate: leave out these runs (PRODUCT_SCENARIO_MODE, as under OUT/runs/: "
+                             "runs superseded by a later campaign)")
     args = parser.parse_args(argv)
     if args.tabulate:
         rows, load = [], []
+        excluded = {x for x in args.exclude.split(",") if x}
         for out in args.tabulate:
             for row in json.loads((out / "closed_loop.json").read_text()):
-                summary = out / "runs" / f"{row['product']}_{row['scenario'].split('_', 1)[1]}_{row['mode']}" / "summary.json"
+                run = f"{row['product']}_{row['scenario'].split('_', 1)[1]}_{row['mode']}"
+                if run in excluded:
+                    continue
+                summary = out / "runs" / run / "summary.json"
                 if row.get("rc") == 0 and summary.exists():
                     row.update(metrics(json.loads(summary.read_text())))
                 rows.append(row)

@@ -75,7 +75,7 @@ def test_a_runs_figures_from_its_summary(tmp_path):
              "message": "stage 1: stopped: no feasible repair: x (no hand moves)"},
             {"stage": 1, "state": "failed", "done": 0, "total": 2, "failed": 0,
              "message": "stage 1: stopped: the repair could not be applied: repaired (retract 3, move 1; cost 3): "
-                        "... (hands [1] move); repair failed at grip: ... (hold 1.1 s)"}],
+                        "... (hands [1] move); repair failed at grip: grip failed: not holding within 2.0 s (hold 1.1 s)"}],
         "support_log": [{"stage": 0, "lost": True, "wall_time_s": 100.0}, {"stage": 0, "lost": False},
                         {"stage": 1, "lost": True, "wall_time_s": 200.0}]}
     m = closed_loop.metrics(summary)
@@ -83,9 +83,10 @@ def test_a_runs_figures_from_its_summary(tmp_path):
     assert m["refused"] == 1 and m["repaired"] and m["stopped"] == 2
     assert m["hands_moved"] == [1, 3] and m["models_changed"] == [2] and m["repair_s"] == pytest.approx(23.0)
     assert m["retracted"] == [2]
+    assert m["why_stopped"] == ["stage 1: no feasible repair", "stage 1: retract 3, move 1, failed at grip (not holding)"]
     assert m["failed_seal"] == 1 and m["failed_seal_stages"] == [0]      # x-p is a directional test
     assert m["losses_outside"] == 2 and m["failed_trials"] == 1 and m["stages_failed"] == [1]
     assert m["failed_seal"] == 1                       # the tightening's, not the directional test's
     text = closed_loop.table([{"product": "p", "scenario": "s", "mode": "closed", "rc": 0, "wall_s": 60.0, **m}],
                              partial=True, load="load average: 1.0")
-    assert text.startswith("Partial campaign: 1 runs") and "| p | s | closed | +1.0 % | 5.0 | yes | moved [1, 3], model [2], retracted [2] | 23.0 |" in text
+    assert text.startswith("Partial campaign: 1 runs") and "| p | s | closed | +1.0 % | 5.0 | yes | moved [1, 3], model [2], retracted [2], stopped (" in text
