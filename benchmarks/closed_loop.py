@@ -35,6 +35,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Optional
 
 import yaml
 
@@ -216,6 +217,32 @@ def metrics(summary: dict) -> dict:
             "total_s": summary.get("total_s")}
 
 
+def _loadavg() -> float:
+    """The 1-minute load average now (the machine's, as uptime prints it)."""
+    return float(Path("/proc/loadavg").read_text().split()[0])
+
+
+def _load_from_log(summary: dict, log: Path) -> Optional[float]:
+    """The 1-minute load of ``log`` (lines ``HH:MM:SS l1 l5 l15``, UTC, one a minute) nearest the
+    run's first status, for runs recorded before the rows carried their load."""
+    import datetime
+
+    times = [s.get("wall_time_s") for s in summary.get("statuses", []) if s.get("wall_time_s")]
+    if not times:
+        return None
+    t = datetime.datetime.fromtimestamp(min(times), datetime.timezone.utc)
+    best = None
+    for line in log.read_text().splitlines():
+        parts = line.split()
+        if len(parts) < 2:
+            continue
+        h, m, sec = (int(x) for x in parts[0].split(":"))
+        d = abs((t.hour * 3600 + t.minute * 60 + t.second) - (h * 3600 + m * 60 + sec))
+        if d <= 90 and (best is None or d < best[0]):
+            best = (d, float(parts[1]))
+    return None if best is None else best[1]
+
+
 def run_one(product: str, layout: Path, scen: Path, mode: str, out: Path, timeout_s: float) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, "-m", "cell_bringup.demo", "--quick", "--product", product, "--layout", str(layout),
@@ -223,10 +250,11 @@ def run_one(product: str, layout: Path, scen: Path, mode: str, out: Path, timeou
     if mode == "closed":
         cmd += ["--closed-loop", "--auto-repair"]
     t0 = time.monotonic()
+    load0 = _loadavg()
     with open(out / "demo.log", "w") as log:
         proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s)
     row = {"product": product, "scenario": scen.stem, "mode": mode, "rc": proc.returncode,
-           "wall_s": time.monotonic() - t0}
+           "wall_s": time.monotonic() - t0, "load_start": load0, "load_end": _loadavg()}
     summary = out / "summary.json"
     if proc.returncode == 0 and summary.exists():
         row.update(metrics(json.loads(summary.read_text())))
@@ -257,19 +285,19 @@ def _seal(r: dict) -> str:
 def table(rows: list, partial: bool, load: str) -> str:
     lines = [("Partial campaign: " if partial else "Campaign: ") + f"{len(rows)} runs; load at start: {load}", "",
              "| product | scenario | loop | mass err | CoG err [mm] | repair | hands moved | repair [s] | "
-             "losses outside directional | failed trials (seal lost) | stages failed | run [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "losses outside directional | failed trials (seal lost) | stages failed | run [s] | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.get("rc") != 0:
             lines.append(f"| {r['product']} | {r['scenario']} | {r['mode']} | run failed (exit {r['rc']}) "
-                         "| | | | | | | | |")
+                         f"| | | | | | | | | {_fmt(r.get('load_start'))} |")
             continue
         me = "n/a" if r["mass_err_pct"] is None else f"{r['mass_err_pct']:+.1f} %"
         lines.append(f"| {r['product']} | {r['scenario']} | {r['mode']} | {me} | {_fmt(r['cog_err_mm'])} | "
                      f"{'yes' if r['repaired'] else ('stopped' if r['stopped'] else 'no')} | "
                      f"{_hands(r)} | {_fmt(r['repair_s'])} | {r['losses_outside']}"
                      f"{' (stages ' + str(r['losses_outside_stages']) + ')' if r['losses_outside'] else ''} | "
-                     f"{r['failed_trials']} ({_seal(r)}) | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} |")
+                     f"{r['failed_trials']} ({_seal(r)}) | {r['stages_failed'] or '-'} | {_fmt(r['wall_s'], '.0f')} | {_fmt(r.get('load_start'))} |")
     return "\n".join(lines) + "\n"
 
 
@@ -283,6 +311,9 @@ def main(argv=None) -> int:
     parser.add_argument("--list", action="store_true", help="print the scenarios and exit")
     parser.add_argument("--tabulate", nargs="+", type=Path, metavar="OUT",
                         help="no runs: the table again from these campaigns' closed_loop.json and run summaries")
+    parser.add_argument("--load-log", type=Path, default=None, metavar="FILE",
+                        help="with --tabulate: the load of runs whose rows lack it, from FILE (lines "
+                             "'HH:MM:SS l1 l5 l15' UTC: date -u +%%T and /proc/loadavg once a minute)")
     parser.add_argument("--exclude", default="", metavar="RUN,...",
                         help="with --tabulate: leave out these runs (PRODUCT_SCENARIO_MODE, as under OUT/runs/: "
                              "runs superseded by a later campaign)")
@@ -297,7 +328,10 @@ def main(argv=None) -> int:
                     continue
                 summary = out / "runs" / run / "summary.json"
                 if row.get("rc") == 0 and summary.exists():
-                    row.update(metrics(json.loads(summary.read_text())))
+                    data = json.loads(summary.read_text())
+                    row.update(metrics(data))
+                    if row.get("load_start") is None and args.load_log is not None:
+                        row["load_start"] = _load_from_log(data, args.load_log)
                 rows.append(row)
             first = (out / "closed_loop.md").read_text().splitlines()[0]
             load.append(first.split("load at start: ", 1)[-1])
