@@ -315,8 +315,8 @@ def main(argv=None) -> int:
                         help="with --tabulate: the load of runs whose rows lack it, from FILE (lines "
                              "'HH:MM:SS l1 l5 l15' UTC: date -u +%%T and /proc/loadavg once a minute)")
     parser.add_argument("--exclude", default="", metavar="RUN,...",
-                        help="with --tabulate: leave out these runs (PRODUCT_SCENARIO_MODE, as under OUT/runs/: "
-                             "runs superseded by a later campaign)")
+                        help="with --tabulate: leave out these runs (PRODUCT_SCENARIO_MODE, as under OUT/runs/, or "
+                             "OUTNAME/PRODUCT_SCENARIO_MODE for one campaign's: runs superseded by a later one)")
     args = parser.parse_args(argv)
     if args.tabulate:
         rows, load = [], []
@@ -324,7 +324,7 @@ def main(argv=None) -> int:
         for out in args.tabulate:
             for row in json.loads((out / "closed_loop.json").read_text()):
                 run = f"{row['product']}_{row['scenario'].split('_', 1)[1]}_{row['mode']}"
-                if run in excluded:
+                if run in excluded or f"{out.name}/{run}" in excluded:
                     continue
                 summary = out / "runs" / run / "summary.json"
                 if row.get("rc") == 0 and summary.exists():
