@@ -41,6 +41,7 @@ class FakeCell:
         self.stage = None                  # None: the empty fixture
         self.scale = 1.0                   # the product weighs this times its file mass
         self.range = None                  # (low, high): the sensor's range, reported and clipped to
+        self.ticks = 0
         self.rng = np.random.default_rng(3)
         self.lock = threading.Lock()
         self.pub = node.create_publisher(WrenchStamped, "ft_sensor/wrench", RELIABLE)
@@ -64,7 +65,8 @@ class FakeCell:
         w = reaction(masses) + self.rng.normal(0, 1, 6) * np.array([0.02] * 3 + [0.002] * 3)
         if self.range is not None:
             w = np.clip(w, *self.range)
-            if int(self.node.get_clock().now().nanoseconds // 20_000_000) % 25 == 0:   # about 2 Hz
+            self.ticks += 1
+            if self.ticks % 25 == 1:                                   # every half second at 50 Hz
                 status = DiagnosticStatus(name="ft_sensor: DynPick", values=[
                     KeyValue(key="range_min", value=",".join(f"{v:g}" for v in self.range[0])),
                     KeyValue(key="range_max", value=",".join(f"{v:g}" for v in self.range[1]))])
