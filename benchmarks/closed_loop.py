@@ -193,6 +193,15 @@ def metrics(summary: dict) -> dict:
         windows = directional_windows(Path(summary["bag"]))
     except Exception:  # noqa: BLE001 - no markers: every loss counts as outside
         windows = []
+    # a hand-over (a repair's seven steps, ending with its status) is not a loss either: the arm
+    # holds the product while the pads move under it
+    for st in summary["statuses"]:
+        done = re.search(r"repair (?:applied in|failed at \w+: .*\() ?([\d.]+) s", st["message"])
+        if re.match(r"stage \d+: (repaired|stopped)", st["message"]) and "wall_time_s" in st:
+            spent = sum(float(x) for x in re.findall(r"\b[a-z_]+ ([\d.]+) s[,)]", st["message"].rsplit("(", 1)[-1]))
+            if done or spent:
+                windows.append((st["wall_time_s"] - max(spent, float(done.group(1)) if done else 0.0) - 1.0,
+                                st["wall_time_s"] - 2.0))
     losses = [e for e in summary.get("support_log", []) if e.get("lost")]
     outside = [e for e in losses if not any(a - 0.2 <= e.get("wall_time_s", -1) <= b + 2.0 for a, b in windows)]
     finals = {}

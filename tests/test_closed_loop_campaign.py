@@ -65,7 +65,7 @@ def test_a_runs_figures_from_its_summary(tmp_path):
              "message": "stage 0: repaired (hands [3] move, hands [2] change model; stage 0 tips); repair applied in 21.5 s (hold 2.0 s)"},
             {"stage": 0, "state": "running", "done": 0, "total": 5, "failed": 0,
              "message": "stage 1: repaired (hands [1] move; repaired (retract 2, move 1; cost 3): feasible at stages 1..3); "
-                        "repair applied in 1.5 s (hold 1.0 s)"},
+                        "repair applied in 1.5 s (hold 1.0 s)", "wall_time_s": 150.0},
             {"stage": 0, "state": "running", "done": 1, "total": 5, "failed": 1,
              "message": "tightening #0: failed: fixture_fault: vacuum_lost (hand 2): hand 2 lost vacuum"},
             {"stage": 0, "state": "running", "done": 2, "total": 5, "failed": 1,
@@ -77,7 +77,9 @@ def test_a_runs_figures_from_its_summary(tmp_path):
              "message": "stage 1: stopped: the repair could not be applied: repaired (retract 3, move 1; cost 3): "
                         "... (hands [1] move); repair failed at grip: grip failed: not holding within 2.0 s (hold 1.1 s)"}],
         "support_log": [{"stage": 0, "lost": True, "wall_time_s": 100.0}, {"stage": 0, "lost": False},
-                        {"stage": 1, "lost": True, "wall_time_s": 200.0}]}
+                        {"stage": 1, "lost": True, "wall_time_s": 200.0},
+                        {"stage": 1, "lost": False},     # in the hand-over that ended at 150 s: no loss
+                        {"stage": 1, "lost": True, "wall_time_s": 149.6}]}
     m = closed_loop.metrics(summary)
     assert m["mass_err_pct"] == pytest.approx(1.0) and m["cog_err_mm"] == pytest.approx(5.0)
     assert m["refused"] == 1 and m["repaired"] and m["stopped"] == 2

@@ -462,9 +462,13 @@ class SimulatedCell:
         if twin.grasped == "object" and not any(twin.vacuum()):
             self._handed_over = True
         if self._handed_over:
+            # gripped again: every hand whose vacuum the fixture switched on seals (a hand a repair
+            # retracted stays vented and out of contact: waiting for its seal kept the reference of
+            # the layout before the move, and the pads' new places read as a slip)
+            vac = twin.vacuum()
             if twin.grasped != "object":
                 self._handed_over = False
-            elif all(twin.sealed()):
+            elif any(vac) and all(s for s, v in zip(twin.sealed(), vac) if v):
                 twin.reset_reference()
                 self._handed_over = False
             else:
