@@ -24,7 +24,7 @@ def test_quick_demo_runs_a_product_folder_end_to_end(tmp_path):
     # On a loaded machine a trial can fail on timing (a sensor sample or CAN heartbeat late, as
     # in test_demo_quick); such a failure is the cell's, not the product folder's. Anything else fails.
     failed = [line for line in lines if ": failed: " in line]
-    timing = ("ft_timeout", "heartbeat_lost", "bus_error", "no separation")
+    timing = ("ft_timeout", "heartbeat_lost", "bus_error", "client_lost", "no separation")
     assert all(any(t in line for t in timing) for line in failed), "\n".join(failed)
     layout = json.loads((out / "layout.json").read_text())
     assert [st["name"] for st in layout["stages"]] == ["intact", "unscrewed", "block_removed"]

@@ -57,6 +57,9 @@ SIM_BRIDGE_PARAMS = {
     "limits.ft_timeout_s": 1.0,
     # ... and so can the fixture's 20 Hz state (the real cell: 0.3 s)
     "limits.fixture_state_timeout_s": 1.0,
+    # ... and the sequencer's 10 Hz lease, which runs at the default priority (0.503-0.508 s
+    # seen at load 8-20): the arm still stops 1 s after its client fell silent (the real cell: 0.5 s)
+    "client_lease_timeout_s": 1.0,
 }
 #: The twin's object is at rest a few control cycles after a trial; the real cell keeps the
 #: sequencer's 0.5 s default.
