@@ -136,7 +136,9 @@ search:                         # the search, fixture_planner_node.search
   evolve:                       # method evolve: screening, parallel CMA-ES (cma) over hand-model combinations, grid polish; every phase evaluates in batches
     evaluations: 120000         # physics evaluations of a plan without a time budget (the same seed and number give the same layout)
     screen_fraction: 0.08       # share of the budget for structured-random screening (ranks the model combinations, starts the CMA-ES runs)
-    polish_fraction: 0.25       # share kept for the final grid polish around the best layouts (the alternatives)
+    cycle_fraction: 0.06        # share of the budget for CMA-ES between two grid polishes (the runs go on from one cycle to the next)
+    polish_fraction: 0.2        # a grid polish climbs for this share of the budget at most (the next one goes on from the layouts reached)
+    expand_fraction: 0.35       # share kept for the final archive expansion: the grid neighbours of the best feasible layouts, best first (the alternatives)
     batch: 4096                 # layouts per evaluation batch in screening
     instances: 16               # CMA-ES runs advanced together (one model combination each), one batch per generation
     popsize: 24                 # CMA-ES population per run

@@ -26,7 +26,7 @@ class PhaseBars:
     the best J and, under a time budget, the seconds left."""
 
     NAMES = {"ddpm": "DDPM rounds", "init": "initial seeds", "bo": "BO iterations", "verify": "verification",
-             "screen": "screening", "cma": "CMA-ES", "polish": "grid polish"}
+             "screen": "screening", "cma": "CMA-ES", "polish": "grid polish", "expand": "archive expansion"}
 
     def __init__(self, enabled: bool, time_budget_s: float = 0.0):
         import time

@@ -6,7 +6,7 @@ place (see :mod:`cell_common.node_main`). Wiring only (the planning is :func:`fi
 
 * action ``planner/plan`` (fixture_msgs/action/PlanLayout): goal product / seed / seeds /
   iterations / init / weights / time_budget_s / method (0 or empty = the node's parameter); feedback
-  phase (method paper: "ddpm", "init", "bo"; method evolve: "screen", "cma", "polish"; then
+  phase (method paper: "ddpm", "init", "bo"; method evolve: "screen", "cma", "polish", "expand"; then
   "verify"), iteration, total, best all-stage-feasible J so far (0 when none); result success,
   layout, message. With a time budget the result is the best layout found within it (anytime). One goal at a time (others are rejected while one runs); cancelling returns the
   best layout so far (success = it is all-stage feasible). The plan runs in the execute callback of

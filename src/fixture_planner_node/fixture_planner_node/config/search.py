@@ -111,7 +111,9 @@ class EvolveConfig(_Section):
 
     evaluations: int = Field(ge=100)
     screen_fraction: float = Field(gt=0, lt=1)
-    polish_fraction: float = Field(ge=0, lt=1)
+    cycle_fraction: float = Field(gt=0, le=1)
+    polish_fraction: float = Field(gt=0, le=1)
+    expand_fraction: float = Field(ge=0, lt=1)
     batch: int = Field(ge=16)
     instances: int = Field(ge=1, le=256)
     popsize: int = Field(ge=4, le=512)
@@ -123,9 +125,9 @@ class EvolveConfig(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        if self.screen_fraction + self.polish_fraction >= 1:
-            raise ValueError(f"screen_fraction + polish_fraction must be < 1 (the rest is the CMA-ES phase), got "
-                             f"{self.screen_fraction} + {self.polish_fraction}")
+        if self.screen_fraction + self.expand_fraction >= 1:
+            raise ValueError(f"screen_fraction + expand_fraction must be < 1 (the rest is the CMA-ES and polish "
+                             f"cycles), got {self.screen_fraction} + {self.expand_fraction}")
         return self
 
 

@@ -49,14 +49,15 @@ class EvolveRun:
     steps, and the best all-stage-feasible J after each batch (``trace``: (evaluations so far,
     seconds, best J))."""
 
-    n_evaluated: Dict[str, int] = field(default_factory=lambda: {"screen": 0, "cma": 0, "polish": 0})
+    n_evaluated: Dict[str, int] = field(default_factory=lambda: {"screen": 0, "cma": 0, "polish": 0, "expand": 0})
     generations: int = 0
     restarts: int = 0
     polish_steps: int = 0
+    expanded: int = 0          # feasible layouts whose grid neighbourhood the expansion phase enumerated
     cycles: int = 0
     trace: List[Tuple[int, float, float]] = field(default_factory=list)
     stopped: str = ""          # "evaluations", "time", "stop" (should_stop) or "" (ran out of work)
-    #: the last polish converged and nothing better was found after it: x* is on a local grid optimum
+    #: x* is on a local grid optimum: every layout of its neighbourhood was evaluated, none is better
     polished: bool = False
 
 
@@ -101,6 +102,10 @@ class Evolution:
         cfg: the ``search.evolve`` section; weights: objective weights; rng: the run's Generator.
     """
 
+    #: at most this many evaluated layouts are remembered (about 100 bytes each); past it the memory
+    #: is cleared and layouts may be evaluated again (only budgets of many minutes get there)
+    SEEN_MAX = 5_000_000
+
     def __init__(self, ev, space: CandidateSpace, archive: Archive, cfg: EvolveConfig, weights,
                  rng: np.random.Generator):
         from scipy.spatial import cKDTree
@@ -115,42 +120,57 @@ class Evolution:
         self._nbr: Dict[Tuple[int, float], np.ndarray] = {}
         self.combo_best: Dict[Tuple[int, int, int], Tuple[float, np.ndarray]] = {}
         self.combo_visits: Dict[Tuple[int, int, int], int] = {}
+        #: key -> fitness of every layout evaluated in this run (a layout is evaluated once)
+        self._seen: Dict[int, float] = {}
+        #: the CMA-ES runs, kept from one cycle to the next
+        self._active: List[dict] = []
+        #: archive rows whose grid neighbourhood the expansion phase has enumerated
+        self._expanded = np.zeros(0, bool)
 
     # ------------------------------------------------------------------ evaluation
+    def _lookup(self, keys: np.ndarray) -> np.ndarray:
+        """(N,) fitness of layouts already evaluated in this run, NaN for the others."""
+        seen = self._seen
+        return np.fromiter((seen.get(k, np.nan) for k in keys.tolist()), float, count=len(keys))
+
     def _evaluate(self, idx: np.ndarray, models: np.ndarray, phase: str, meter: _Meter,
                   keep_all: bool = False) -> np.ndarray:
         """Fitness (N,) of candidates (hand order as given); records all-stage-feasible ones (all
-        with ``keep_all``) in the archive, deduplicated. Already archived candidates are not
-        re-evaluated. Truncated to the evaluations left (the rest get -inf)."""
+        with ``keep_all``) in the archive, deduplicated. A layout is evaluated once per run: one
+        already evaluated (feasible or not), or repeated within the batch, gets its known fitness
+        (grid-snapped CMA-ES samples repeat often once a run has converged). Truncated to the
+        evaluations left (the rest get -inf)."""
         idx = np.asarray(idx, np.int64).reshape(-1, 3)
         models = np.asarray(models, np.int64).reshape(-1, 3)
-        fit = np.full(len(idx), -np.inf)
         left = meter.left()
         ci, cm = self.space.order(idx, models)
         keys = self.space.keys(ci, cm)
-        a = self.archive
-        known = a.first_rows(keys)
-        have = known >= 0
-        if have.any():
-            r = known[have]
-            fit[have] = a.J[r] + a.all_feasible[r]
-        todo = np.nonzero(~have)[0]
+        fit = self._lookup(keys)
+        todo = np.flatnonzero(np.isnan(fit))
+        if len(todo):
+            _, first = np.unique(keys[todo], return_index=True)
+            todo = todo[np.sort(first)]          # the first of the duplicates within this batch
         if left is not None:
             todo = todo[:max(left, 0)]
         if len(todo) == 0:
-            return fit
+            return np.where(np.isnan(fit), -np.inf, fit)
         res = self.ev.evaluate_batch(self.space.positions(ci[todo]), cm[todo], weights=self.weights)
         meter.n += len(todo)
-        self.out.n_evaluated[phase] += len(todo)
+        self.out.n_evaluated[phase] = self.out.n_evaluated.get(phase, 0) + len(todo)
         feas = res.all_feasible
-        fit[todo] = res.J + feas
+        new_fit = res.J + feas
+        if len(self._seen) + len(todo) > self.SEEN_MAX:
+            self._seen.clear()                   # memory bound for very long budgets: re-evaluations resume
+        self._seen.update(zip(keys[todo].tolist(), new_fit.tolist()))
+        fit[todo] = new_fit
+        rest = np.isnan(fit)
+        if rest.any():                           # duplicates of this batch's new layouts; truncated ones -inf
+            fit[rest] = self._lookup(keys[rest])
+            fit[np.isnan(fit)] = -np.inf
+        a = self.archive
         sel = np.arange(len(todo)) if keep_all else np.nonzero(feas)[0]
         if len(sel):
-            # the first of the duplicates within this batch only
-            _, first = np.unique(keys[todo[sel]], return_index=True)
-            sel = sel[np.sort(first)]
-            new = ~a.contains(keys[todo[sel]])
-            sel = sel[new]
+            sel = sel[~a.contains(keys[todo[sel]])]
             if len(sel):
                 a.add(ci[todo[sel]], cm[todo[sel]], res, phase, self.out.generations, rows=sel)
         if feas.any():
@@ -221,7 +241,7 @@ class Evolution:
     def cma(self, meter: _Meter, share: float, progress) -> None:
         """Parallel CMA-ES runs over model combinations until ``share`` of the budget is used."""
         self.pitch = self.ev.config.surface.grid_pitch_m
-        active: List[dict] = []
+        active = self._active
         while len(active) < self.cfg.instances:
             nxt = self._next_start(active)
             if nxt is None:
@@ -316,16 +336,17 @@ class Evolution:
                 picked.append(r)
         return np.asarray(picked, np.int64)
 
-    def polish(self, meter: _Meter, progress) -> bool:
-        """Steepest-ascent grid climbing from the best distinct feasible layouts; returns True when
-        every climb reached a local optimum (False: the budget ended it)."""
+    def polish(self, meter: _Meter, progress, share: float = 1.0) -> bool:
+        """Steepest-ascent grid climbing from the best distinct feasible layouts until ``share`` of the
+        budget is used; returns True when every climb reached a local optimum (False: the budget or
+        the share ended it; the next polish goes on from the best layouts reached)."""
         par = self._parents()
         if len(par) == 0:
             return True
         a = self.archive
         cur = [(a.idx[r].copy(), a.models[r].copy(), float(a.J[r]) + 1.0) for r in par]
         alive = list(range(len(cur)))
-        while alive and not meter.done():
+        while alive and not meter.done() and meter.used() < share:
             cand_i, cand_m, owner = [], [], []
             for c in alive:
                 i, m = self._moves(cur[c][0], cur[c][1])
@@ -346,34 +367,82 @@ class Evolution:
             progress("polish", meter.used(), self.best)
         return not alive
 
+    def expand(self, meter: _Meter, progress) -> bool:
+        """Archive expansion: the grid neighbourhood (:meth:`_moves`) of the best all-stage-feasible
+        layouts not yet expanded, best first, until the budget is spent. Only layouts not evaluated
+        before go to the evaluator, about ``batch`` at a time (random search's batch: the same
+        throughput), and the neighbours of feasible layouts are feasible far more often than random
+        ones, so the archive fills with distinct near-optimal alternatives. Best first, it also
+        climbs: a better layout found is expanded next. Returns False when no feasible layout is
+        left to expand."""
+        a = self.archive
+        chunk = max(1, self.cfg.batch // 256)
+        while not meter.done():
+            if len(self._expanded) < len(a):
+                self._expanded = np.concatenate([self._expanded, np.zeros(len(a) - len(self._expanded), bool)])
+            cand = np.flatnonzero(a.all_feasible & ~self._expanded[:len(a)])
+            if len(cand) == 0:
+                return False
+            I, M = [], []
+            n_new = 0
+            while n_new < self.cfg.batch and len(cand):
+                k = min(chunk, len(cand))
+                top = np.argpartition(-a.J[cand], k - 1)[:k] if k < len(cand) else np.arange(len(cand))
+                top = top[np.lexsort((cand[top], -a.J[cand[top]]))]
+                par = cand[top]
+                cand = np.delete(cand, top)
+                self._expanded[par] = True
+                self.out.expanded += len(par)
+                for r in par:
+                    i, m = self._moves(a.idx[r], a.models[r])
+                    ci, cm = self.space.order(i, m)
+                    unseen = np.isnan(self._lookup(self.space.keys(ci, cm)))
+                    I.append(ci[unseen])
+                    M.append(cm[unseen])
+                    n_new += int(unseen.sum())
+            if n_new:
+                self._evaluate(np.concatenate(I), np.concatenate(M), "expand", meter)
+            progress("expand", meter.used(), self.best)
+        return True
+
+    def _local_optimum(self) -> bool:
+        """Every layout of the neighbourhood of the best all-stage-feasible layout was evaluated in this
+        run and none is better."""
+        a = self.archive
+        feas = np.flatnonzero(a.all_feasible)
+        if len(feas) == 0:
+            return False
+        b = feas[np.argmax(a.J[feas])]
+        i, m = self._moves(a.idx[b], a.models[b])
+        ci, cm = self.space.order(i, m)
+        f = self._lookup(self.space.keys(ci, cm))
+        return bool(not np.isnan(f).any() and f.max() <= a.J[b] + 1.0 + 1e-12)
+
     # ------------------------------------------------------------------ the search
     def run(self, meter: _Meter, progress: Callable[[str, float, float], None]) -> EvolveRun:
-        """Screen, then cycles of CMA-ES and polish until the budget is spent (or nothing is left
-        to do); returns the trace."""
+        """Screen, polish the screen's best, cycles of CMA-ES and polish, then expand the archive until
+        the budget is spent (or nothing is left to do); returns the trace."""
         cfg = self.cfg
         self.screen(meter, cfg.screen_fraction, progress)
-        cma_end = 1.0 - cfg.polish_fraction
+        expand_at = 1.0 - cfg.expand_fraction
+        # the screen's best layouts climbed at once (polish_fraction of the budget at most): the best
+        # basins are on or near their local optimum early
+        self.polish(meter, progress, min(meter.used() + cfg.polish_fraction, expand_at))
         stale = 0
-        best_after_polish = self.best
-        while not meter.done():
+        while not meter.done() and meter.used() < expand_at:
             self.out.cycles += 1
             before = meter.n
-            self.cma(meter, cma_end, progress)
-            converged = self.polish(meter, progress)
-            self.out.polished = converged
-            best_after_polish = self.best
-            if meter.done():
+            self.cma(meter, min(meter.used() + cfg.cycle_fraction, expand_at), progress)
+            # polish after every cycle (polish_fraction at most): a new best basin is climbed within a
+            # cycle of being found; a parent already on its optimum costs no evaluation (its moves are
+            # all known)
+            self.polish(meter, progress, min(meter.used() + cfg.polish_fraction, expand_at))
+            stale = stale + 1 if meter.n == before else 0
+            if stale >= 3:              # nothing new evaluated (every candidate known): go on to the expansion
                 break
-            if meter.n == before:       # nothing was evaluated (every candidate known): stop
-                stale += 1
-                if stale >= 3:
-                    break
-            # the polish converged early: the next cycle splits what is left the same way
-            left = 1.0 - meter.used()
-            cma_end = meter.used() + left * (1.0 - cfg.polish_fraction)
-            if not converged:
-                break
-        if self.out.polished and not (self.best <= best_after_polish):
-            self.out.polished = False       # a later CMA-ES phase found a better layout the polish did not see
+        while not meter.done():
+            if not self.expand(meter, progress):
+                break                   # every feasible layout expanded: nothing is left to do
+        self.out.polished = self._local_optimum()
         self.out.stopped = meter.reason
         return self.out

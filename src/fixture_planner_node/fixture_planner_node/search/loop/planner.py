@@ -44,7 +44,7 @@ from .bo import BayesianOptimiser, BORun
 from .evolve import EvolveRun, Evolution, _Meter
 
 #: progress(phase, iteration, total, best_J) with phase in "ddpm", "init", "bo", "verify" (method
-#: paper) or "screen", "cma", "polish", "verify" (method evolve: iteration / total = the share of the
+#: paper) or "screen", "cma", "polish", "expand", "verify" (method evolve: iteration / total = the share of the
 #: budget spent, in thousandths)
 ProgressFn = Callable[[str, int, int, float], None]
 
@@ -212,9 +212,9 @@ def _plan_evolve(ev: Evaluator, search: SearchConfig, seed: int, evaluations: Op
     run.timings["search"] = time.perf_counter() - t0
     run.timings["init"] = 0.0
     run.timings["bo"] = run.timings["search"]
-    run.n_eval = {"init": trace.n_evaluated["screen"], "bo": trace.n_evaluated["cma"] + trace.n_evaluated["polish"],
+    run.n_eval = {"init": trace.n_evaluated["screen"], "bo": trace.n_evaluated["cma"] + trace.n_evaluated["polish"] + trace.n_evaluated["expand"],
                   "verify": 0, **trace.n_evaluated}
-    rows = np.nonzero(np.isin(run.archive.phase_names(), ("cma", "polish")))[0] if len(run.archive) else np.zeros(0, np.int64)
+    rows = np.nonzero(np.isin(run.archive.phase_names(), ("cma", "polish", "expand")))[0] if len(run.archive) else np.zeros(0, np.int64)
     t0 = time.perf_counter()
     ver = _verify(run, rows, top=1000)
     run.timings["verify"] = time.perf_counter() - t0

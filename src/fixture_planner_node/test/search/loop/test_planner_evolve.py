@@ -87,3 +87,100 @@ def test_evolve_time_budget_and_stop(evaluators, tiny_search):
     res = _plan(ev, tiny_search, should_stop=stop)
     assert res.cancelled and not res.budget_spent and res.message.startswith("cancelled; best so far")
     assert sum(res.evolve.n_evaluated.values()) < tiny_search.evolve.evaluations
+
+
+def _recording(ev, monkeypatch):
+    """Record every layout the evaluator is given outside verification, as (positions, models) rows
+    in canonical form (hands sorted), and the phase it was evaluated in."""
+    seen = []
+    phase = {"now": None}
+    real = ev.evaluate_batch
+
+    def evaluate_batch(positions, models, *a, **kw):
+        if phase["now"] != "verify":
+            p = np.rint(np.asarray(positions, float)[..., :2] * 1e6).astype(np.int64)
+            m = np.asarray(models, np.int64)[..., None]
+            rows = np.concatenate([p, m], axis=-1).reshape(-1, 3, 3)
+            for r in rows:
+                seen.append((phase["now"], tuple(sorted(map(tuple, r.tolist())))))
+        return real(positions, models, *a, **kw)
+
+    def progress(ph, i, n, best):
+        phase["now"] = ph
+
+    monkeypatch.setattr(ev, "evaluate_batch", evaluate_batch)
+    return seen, progress
+
+
+def test_evolve_evaluates_no_layout_twice(evaluators, tiny_search, monkeypatch):
+    """Grid-snapped CMA-ES samples repeat once a run converges, and a polish or an expansion meets
+    layouts evaluated before: none of them reaches the evaluator a second time (the verification of
+    x* excepted)."""
+    ev = evaluators.get("shaver")
+    seen, progress = _recording(ev, monkeypatch)
+    res = _plan(ev, tiny_search, seed=2, evaluations=12000, progress=progress)
+    assert res.success
+    tr = res.evolve
+    assert tr.n_evaluated["cma"] > 0 and tr.generations > 20 and tr.n_evaluated["expand"] > 0
+    layouts = [lay for _, lay in seen]
+    # every evaluation of the search is counted, and each is of a distinct layout
+    assert len(layouts) == sum(tr.n_evaluated.values()) == 12000
+    assert len(set(layouts)) == len(layouts)
+    assert {ph for ph, _ in seen} >= {"cma", "polish", "expand"}
+
+
+def test_expansion_adds_only_distinct_feasible_neighbours_of_feasible_layouts(evaluators, tiny_search):
+    ev = evaluators.get("shaver")
+    res = _plan(ev, tiny_search, seed=0, evaluations=10000)
+    a = res.archive
+    tr = res.evolve
+    exp = np.flatnonzero(a.phase_names() == "expand")
+    # the expansion phase got about its share of the budget (the batch that crosses into it belongs
+    # to the phase before) and archived what it found feasible
+    assert tr.n_evaluated["expand"] >= 0.9 * tiny_search.evolve.expand_fraction * 10000 and len(exp) > 0
+    assert a.all_feasible[exp].all()
+    assert len(np.unique(a.key[exp])) == len(exp) and not np.isin(a.key[exp], a.key[:exp[0]]).any()
+    # each is one move of an earlier all-stage-feasible layout: it differs from one in one or two
+    # hands by at most polish_radius_m, or in one hand's model
+    r = tiny_search.evolve.polish_radius_m
+    pts = a.space.points[:, :2]
+    earlier = np.flatnonzero(a.all_feasible[:exp[0]])
+    for row in exp[:: max(1, len(exp) // 40)]:
+        prior = np.concatenate([earlier, exp[exp < row]])
+        d = np.hypot(*(pts[a.idx[prior]] - pts[a.idx[row]]).transpose(2, 0, 1))     # (n, 3) per hand
+        moved = (a.idx[prior] != a.idx[row]).sum(axis=1)
+        changed = (a.models[prior] != a.models[row]).sum(axis=1)
+        one_move = ((moved >= 1) & (moved <= 2) & (changed == 0) & (d.max(axis=1) <= r + 1e-9)) | (
+            (moved == 0) & (changed == 1))
+        # hand order is canonical (by x, y): a move can re-order the hands, so compare as sets too
+        assert one_move.any() or _one_move_unordered(a, prior, row, r), row
+
+
+def _one_move_unordered(a, prior, row, r):
+    pts = a.space.points[:, :2]
+    target = list(zip(a.idx[row].tolist(), a.models[row].tolist()))
+    for p in prior:
+        src = list(zip(a.idx[p].tolist(), a.models[p].tolist()))
+        left = [h for h in src if h not in target]
+        new = [h for h in target if h not in src]
+        if 1 <= len(new) <= 2 and len(left) == len(new):
+            import itertools
+
+            for perm in itertools.permutations(left):
+                if all((o[1] == n[1] and np.hypot(*(pts[o[0]] - pts[n[0]])) <= r + 1e-9) or
+                       (o[0] == n[0] and len(new) == 1) for o, n in zip(perm, new)):
+                    return True
+    return False
+
+
+def test_expansion_respects_a_time_budget(evaluators, tiny_search):
+    """A plan under a time budget alone reaches the expansion phase and stops at the deadline."""
+    ev = evaluators.get("shaver")
+    search = tiny_search.model_copy(update={"evolve": tiny_search.evolve.model_copy(update={"evaluations": 100})})
+    res = plan(ev, search=search, method="evolve", seed=0, time_budget_s=4.0)
+    tr = res.evolve
+    assert res.budget_spent and tr.stopped == "time"
+    assert tr.n_evaluated["expand"] > 0 and tr.expanded > 0
+    assert res.timings_s["search"] < 4.0 + 10.0
+    exp = np.flatnonzero(res.archive.phase_names() == "expand")
+    assert res.archive.all_feasible[exp].all()
