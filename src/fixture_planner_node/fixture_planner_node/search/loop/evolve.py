@@ -1,23 +1,33 @@
-"""Method ``evolve``: batched evolution over hand-model combinations, then a grid polish.
+"""Method ``evolve``: batched evolution over hand-model combinations, grid polish, archive expansion.
 
 Every phase evaluates layouts in large batches (the vectorised evaluator costs tens of microseconds
 per layout in a batch of thousands, milliseconds one at a time), all on G_0:
 
-1. **screen**: structured-random layouts (each hand where its model is covered). They rank the
-   hand-model combinations and give each its best starting layout.
-2. **cma**: ``instances`` CMA-ES runs (the ``cma`` library) advanced together, one per model
-   combination (models fixed per hand, the six hand coordinates continuous in the G_0 bounding box,
-   snapped to the nearest G_0 point). One generation of every run is one evaluation batch. A run
-   that stops improving (``stall_generations``), or whose step falls below the G_0 pitch, restarts
-   on the next combination of the screening ranking, later on the combination whose best layout is
-   best (with a smaller step each revisit).
-3. **polish**: steepest-ascent climbing on the G_0 grid from the ``polish_parents`` best distinct
-   all-stage-feasible layouts: every single-hand move within ``polish_radius_m``, every model change
-   and every two-hand move within ``polish_pair_radius_m``, one batch per step. It settles the best
-   layout on its local grid optimum and collects the near-optimal feasible neighbours, the
-   alternatives the operator can pick from when one placement is blocked.
+1. **screen** (``screen_fraction``): structured-random layouts (each hand where its model is
+   covered). They rank the hand-model combinations and give each its best starting layout.
+2. **polish** of the screen's best at once (``polish_fraction`` at most): steepest-ascent climbing
+   on the G_0 grid from the ``polish_parents`` best distinct all-stage-feasible layouts (the best of
+   each model combination first): every single-hand move within ``polish_radius_m``, every model
+   change and every two-hand move within ``polish_pair_radius_m``, one batch per step. Climbing the
+   best screened basins first puts the best layout near its optimum within seconds.
+3. cycles of **cma** (``cycle_fraction`` each) and **polish** (``polish_fraction`` at most), until
+   ``1 - expand_fraction`` of the budget is used: ``instances`` CMA-ES runs (the ``cma`` library)
+   advanced together, one per model combination (models fixed per hand, the six hand coordinates
+   continuous in the G_0 bounding box, snapped to the nearest G_0 point), kept from one cycle to
+   the next. One generation of every run is one evaluation batch. A run that stops improving
+   (``stall_generations``), or whose step falls below the G_0 pitch, restarts on the next
+   combination of the screening ranking, later on the combination whose best layout is best (with
+   a smaller step each revisit). The polish after each cycle climbs whatever basin the runs found
+   within a cycle of its discovery.
+4. **expand** (the last ``expand_fraction``): the grid neighbourhood of the best all-stage-feasible
+   layouts not yet expanded, best first, about ``batch`` new layouts per evaluator call. The
+   neighbours of feasible layouts are feasible far more often than random ones, so the archive fills
+   with distinct near-optimal alternatives, which the operator picks from when one placement is
+   blocked; best first, it also climbs further.
 
-When the polish has converged with budget left, the cycle repeats (CMA-ES restarts, polish).
+No layout is evaluated twice in a run: every evaluated layout's fitness is remembered (by its
+canonical key), so grid-snapped CMA-ES samples that repeat, and polish or expansion moves onto known
+layouts, cost no evaluation and no budget.
 
 The fitness of a layout is ``J + 1`` when it is all-stage feasible and ``J`` otherwise: feasible
 layouts always rank first, and J (soft feasibility included) still orders the infeasible ones.
@@ -27,8 +37,7 @@ sample; infeasible layouts of the later phases are evaluated and counted but not
 time budget evaluates millions).
 
 Budget: ``evaluations`` physics evaluations (deterministic: the same seed and number give the same
-layout), or a wall-clock deadline, whichever comes first; the phases split the budget by
-``screen_fraction`` and ``polish_fraction``.
+layout), or a wall-clock deadline, whichever comes first; the phases split it by the fractions above.
 """
 from __future__ import annotations
 
