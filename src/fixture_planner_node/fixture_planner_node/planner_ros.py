@@ -104,6 +104,9 @@ class PlannerNode(Node):
         self._presets = tuple(self._evaluators.config.objective.presets)
         check_parameters({"weights": self.get_parameter("weights").value}, self._presets)
         self._evaluator = self._load_product(self.get_parameter("product").value)
+        # method evolve's CMA-ES library (with scipy.stats, 1.5 s of CPU) imported now, not inside the
+        # first goal's time budget
+        import cma  # noqa: F401
         self.add_on_set_parameters_callback(self._validate)
         self._stop = threading.Event()          # set on destroy: a running plan ends at its next step
 

@@ -66,20 +66,21 @@ def test_cancel_returns_best_so_far_and_layout_file(procs, tmp_path, tiny_config
 
 
 def test_a_goal_with_a_time_budget_returns_the_best_layout_within_it(procs, tmp_path, tiny_config):
-    """An evolve goal with no evaluation bound runs until its 3 s budget, then returns its best
-    layout; a paper goal whose BO would take far longer returns at the node's budget parameter."""
+    """An evolve goal with no evaluation bound runs until its 6 s budget, then returns its best
+    layout; a paper goal whose BO would take far longer returns at the node's budget parameter.
+    (6 s: at load 20 a 3 s budget ended after one screening batch of 1024 infeasible layouts.)"""
     _start_node(procs, tmp_path, tiny_config, "time_budget_s:=4.0")
-    goals = [{"product": "shaver", "seed": 1, "method": "evolve", "time_budget_s": 3.0},
+    goals = [{"product": "shaver", "seed": 1, "method": "evolve", "time_budget_s": 6.0},
              {"product": "shaver", "seed": 1, "seeds": 20, "iterations": 100000, "init": "random", "method": "paper"}]
     client = procs.python(PEER, "goals", json.dumps(goals), name="client")
     rep = _report(client, 180)
     ev, paper = rep["goals"]
     assert ev["accepted"] and ev["status"] == "succeeded" and ev["success"], ev["message"]
-    assert "time budget of 3 s spent; best so far: all-stage-feasible layout found" in ev["message"]
+    assert "time budget of 6 s spent; best so far: all-stage-feasible layout found" in ev["message"]
     # the paper method may find no feasible layout in 4 s on a busy machine: still the best so far
     assert paper["accepted"] and paper["status"] == ("succeeded" if paper["success"] else "aborted")
     assert paper["message"].startswith("time budget of 4 s spent; best so far: ")
-    for g, budget in ((ev, 3.0), (paper, 4.0)):
+    for g, budget in ((ev, 6.0), (paper, 4.0)):
         assert g["hands"] == 3 and g["feedback"] > 0
         # the budget plus slack for the verification, the report and a busy machine
         assert budget <= g["elapsed_s"] < budget + 20.0, g

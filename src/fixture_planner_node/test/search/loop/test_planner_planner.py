@@ -145,9 +145,11 @@ def test_method_selection(evaluators, tiny_search):
 
 def test_paper_method_returns_the_best_so_far_at_the_time_budget(evaluators, tiny_search):
     ev = evaluators.get("shaver")
-    res = plan(ev, search=tiny_search, seed=0, init="random", seeds=30, iterations=100000, time_budget_s=2.0,
+    # 8 s of wall time: long enough for the 30 random seeds on a busy machine (at load 20, 2 s ended
+    # before the first BO iteration), far short of 100000 BO iterations (milliseconds each)
+    res = plan(ev, search=tiny_search, seed=0, init="random", seeds=30, iterations=100000, time_budget_s=8.0,
                method="paper")
     assert res.budget_spent and not res.cancelled and 0 < len(res.bo_rows) < 100000
-    assert res.timings_s["init"] + res.timings_s["bo"] < 2.0 + 10.0
-    assert res.message.startswith("time budget of 2 s spent; best so far")
-    assert res.layout is not None and res.layout["time_budget_s"] == 2.0
+    assert res.timings_s["init"] + res.timings_s["bo"] < 8.0 + 10.0
+    assert res.message.startswith("time budget of 8 s spent; best so far")
+    assert res.layout is not None and res.layout["time_budget_s"] == 8.0
