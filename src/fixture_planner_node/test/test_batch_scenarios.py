@@ -82,5 +82,8 @@ def test_a_time_budget_ends_a_full_size_plan_early_with_its_best_so_far(make_pro
     assert r.details["stopped_at_budget"]
     if r.status == FEASIBLE:
         assert r.reason == "stopped at the time budget"
-    # the configured evaluations were not all spent
-    assert sum(r.details["n_evaluations"].values()) < load_config().search.evolve.evaluations
+    # the configured evaluations were not all spent (init + bo is the search's count: the other keys
+    # split the same evaluations by evolve phase, and verify re-evaluates the best)
+    n = r.details["n_evaluations"]
+    assert n["init"] + n["bo"] == sum(n[k] for k in ("screen", "cma", "polish", "expand"))
+    assert n["init"] + n["bo"] < load_config().search.evolve.evaluations
