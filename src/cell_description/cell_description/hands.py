@@ -128,8 +128,8 @@ class HandCatalogue:
                                  f"(the catalogue has {', '.join(self.names)})")
 
     def rows(self) -> List[Dict[str, Any]]:
-        """The models as plain mappings (``name``, the four values and ``mu_s`` where given), in
-        catalogue order."""
+        """The models as plain mappings (``name``, the four values, and ``mu_s`` and the
+        stiffnesses where given), in catalogue order."""
         return [m.model_dump(exclude_none=True) for m in self.models]
 
     def friction(self, name: str) -> float:

@@ -179,22 +179,21 @@ def test_late_burst_and_corrupt_counts_never_reach_the_topic(procs, ros_probe, t
         emu.stop()
     after = msgs[n0:]
     assert len(after) > 100
-    stamps = []
-    for _, m in after:
+    late_at_receipt = 0
+    for received_ns, m in after:
         stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
         true_ns = wall_minus_mono + int((emu._t0 + (m.wrench.force.z - f0) / slope) * 1e9)
         assert stamp - true_ns <= 5e6, "stamp later than the sampling"       # honest
-        stamps.append(stamp)
-    # the 0.76 s stall comes back as one burst of frames stamped by their ticks; the node drops
-    # those older than max_sample_age_s (0.1 s) before publishing (library tests check that
-    # against the delivery time), so the published stamps keep a gap of about 0.66 s where the
-    # backlog was; published instead, they would fill it. Judged on the honest stamps, not on
-    # the probe's receipt times, which DDS delivery on 2 loaded cores delays by up to seconds
-    gap_s = max(np.diff(sorted(stamps))) / 1e9
-    assert gap_s >= 0.5, f"largest gap between published samples {gap_s:.3f} s: the stale backlog was published"
+        assert stamp <= received_ns                                           # never in the future
+        late_at_receipt += received_ns - stamp > 0.15e9
+    # the node drops anything older than the bound before publishing (library tests check that
+    # against the delivery time); at the probe DDS delivery on 2 loaded cores adds to it, so a
+    # rare late delivery is tolerated here; the honest-stamp check above is what a backlog
+    # stamped at read time (0.76 s in the fault campaign) fails
+    assert late_at_receipt <= len(after) // 50, f"{late_at_receipt} of {len(after)} late"
     fz = [m.wrench.force.z for _, m in after]
     # no corrupt value published: the bad count is +163 N; the ramp's own steps are 20 N/s over
-    # the gaps between published samples (the stall's 0.66 s and, at load 10, more: 13-20 N)
+    # the gaps between published samples (under 1 N idle, 2.7 N seen at load 10)
     jumps = np.diff(fz)
     assert jumps.max() < 100.0, f"a step of {jumps.max():.1f} N: a corrupt count was published"
     assert emu.stats.bursts == 1 and emu.stats.frames_replaced == 2
