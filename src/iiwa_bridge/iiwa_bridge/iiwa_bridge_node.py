@@ -203,6 +203,9 @@ class IiwaBridgeNode(Node):
             self, RunOperation, g("action_name"), execute_callback=self._execute,
             goal_callback=self._on_goal, cancel_callback=lambda _req: CancelResponse.ACCEPT,
             callback_group=self.action_group)
+        #: set when destroy_node begins: a control tick already running then may find its
+        #: publishers destroyed (InvalidHandle), which is the shutdown, not an error
+        self._closing = False
         self.timer = self.create_timer(period, self._control_tick, callback_group=self.control_group)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
@@ -340,11 +343,13 @@ class IiwaBridgeNode(Node):
                 pass
 
     def _control_tick(self) -> None:
-        if not self.context.ok():          # shutting down: publishers are gone
+        if self._closing or not self.context.ok():          # shutting down: publishers are gone
             return
         try:
             self._control_cycle()
         except Exception as exc:  # noqa: BLE001 - an exception out of a callback ends the spin
+            if self._closing:      # the node was destroyed under this tick (CI: InvalidHandle at exit)
+                return
             self._log_error_once(f"control tick: {type(exc).__name__}: {exc}",
                                  traceback.format_exc())
 
@@ -492,6 +497,7 @@ class IiwaBridgeNode(Node):
         return result
 
     def destroy_node(self):
+        self._closing = True
         self.core.close()
         for sim in self._simulators:
             sim.stop()
