@@ -20,6 +20,7 @@ import threading
 
 from rclpy.executors import (ConditionReachedException, ExternalShutdownException,
                              MultiThreadedExecutor, ShutdownException, TimeoutException)
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 # How long the spin thread waits for a pool thread to pick up a handler it has already queued
 # before it looks at the wait set again; the wait ends as soon as a worker starts the handler.
@@ -57,7 +58,15 @@ class CellExecutor(MultiThreadedExecutor):
         for future in self._futures[:]:
             if future.done():
                 self._futures.remove(future)
-                future.result()  # raise any exceptions, as the base class does
+                try:
+                    future.result()  # raise any exceptions, as the base class does
+                except _rclpy.InvalidHandle:
+                    # rclpy's shutdown() destroys the guard condition without waiting for the
+                    # handlers still running (its wait is skipped once _is_shutdown is set): one
+                    # that triggers it then meets the shutdown, not an error (CI: the demo's
+                    # client thread died on it with a traceback at exit)
+                    if not self._is_shutdown:
+                        raise
 
     def _run(self, handler, started: threading.Event) -> None:
         started.set()
