@@ -138,10 +138,11 @@ search:                         # the search, fixture_planner_node.search
     screen_fraction: 0.08       # share of the budget for structured-random screening (ranks the model combinations, starts the CMA-ES runs)
     cycle_fraction: 0.06        # share of the budget for CMA-ES between two grid polishes (the runs go on from one cycle to the next)
     polish_fraction: 0.2        # a grid polish climbs for this share of the budget at most (the next one goes on from the layouts reached)
-    expand_fraction: 0.35       # share kept for the final archive expansion: the grid neighbours of the best feasible layouts, best first (the alternatives)
+    expand_fraction: 0.35       # share kept for the final archive expansion: the grid neighbours of feasible layouts (the alternatives)
+    expand_best: 4              # of each group of batch / 256 expanded layouts, this many are the best not yet expanded (a beam that climbs on), the others drawn at random (breadth: their neighbours are feasible twice as often)
     batch: 4096                 # layouts per evaluation batch in screening
     instances: 16               # CMA-ES runs advanced together (one model combination each), one batch per generation
-    popsize: 24                 # CMA-ES population per run
+    popsize: 48                 # CMA-ES population per run (48 rather than 24: half the `cma` ask/tell calls per evaluation, which cost about half the phase at 24)
     sigma0: 0.15                # initial CMA-ES step, in G_0-bounding-box units (x and y each scaled to [0, 1])
     stall_generations: 30       # a run without a better layout for this many generations restarts on the next combination
     polish_parents: 8           # grid polish climbs from this many best distinct all-stage-feasible layouts

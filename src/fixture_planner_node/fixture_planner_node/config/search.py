@@ -114,6 +114,7 @@ class EvolveConfig(_Section):
     cycle_fraction: float = Field(gt=0, le=1)
     polish_fraction: float = Field(gt=0, le=1)
     expand_fraction: float = Field(ge=0, lt=1)
+    expand_best: int = Field(ge=0)
     batch: int = Field(ge=16)
     instances: int = Field(ge=1, le=256)
     popsize: int = Field(ge=4, le=512)

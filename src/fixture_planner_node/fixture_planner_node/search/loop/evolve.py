@@ -19,11 +19,12 @@ per layout in a batch of thousands, milliseconds one at a time), all on G_0:
    combination of the screening ranking, later on the combination whose best layout is best (with
    a smaller step each revisit). The polish after each cycle climbs whatever basin the runs found
    within a cycle of its discovery.
-4. **expand** (the last ``expand_fraction``): the grid neighbourhood of the best all-stage-feasible
-   layouts not yet expanded, best first, about ``batch`` new layouts per evaluator call. The
-   neighbours of feasible layouts are feasible far more often than random ones, so the archive fills
-   with distinct near-optimal alternatives, which the operator picks from when one placement is
-   blocked; best first, it also climbs further.
+4. **expand** (the last ``expand_fraction``): the grid neighbourhood of all-stage-feasible layouts
+   not yet expanded, about ``batch`` new layouts per evaluator call; in each group of parents the
+   ``expand_best`` best (a beam: the climb goes on) and the others at random (breadth: see
+   :meth:`Evolution.expand`).
+   The neighbours of feasible layouts are feasible far more often than random ones, so the archive
+   fills with distinct alternatives, which the operator picks from when one placement is blocked.
 
 No layout is evaluated twice in a run: every evaluated layout's fitness is remembered (by its
 canonical key), so grid-snapped CMA-ES samples that repeat, and polish or expansion moves onto known
@@ -377,29 +378,41 @@ class Evolution:
         return not alive
 
     def expand(self, meter: _Meter, progress) -> bool:
-        """Archive expansion: the grid neighbourhood (:meth:`_moves`) of the best all-stage-feasible
-        layouts not yet expanded, best first, until the budget is spent. Only layouts not evaluated
-        before go to the evaluator, about ``batch`` at a time (random search's batch: the same
-        throughput), and the neighbours of feasible layouts are feasible far more often than random
-        ones, so the archive fills with distinct near-optimal alternatives. Best first, it also
-        climbs: a better layout found is expanded next. Returns False when no feasible layout is
-        left to expand."""
+        """Archive expansion: the grid neighbourhood (:meth:`_moves`) of all-stage-feasible layouts not
+        yet expanded, until the budget is spent. Only layouts not evaluated before go to the
+        evaluator, about ``batch`` at a time (random search's batch: the same throughput).
+
+        Parents, in groups of ``batch / 256``: the ``expand_best`` best layouts not yet expanded,
+        then the rest of the group drawn at random from the others. The best ones are a beam that
+        keeps climbing (a better layout found is expanded next, and the beam's runners-up lead out of
+        the polish's local optimum). The random ones give breadth: the neighbourhoods of the best
+        layouts overlap and lean on the constraint boundary that bounds the optimum, so few of their
+        new neighbours are feasible (a third on the ring, best first throughout), while about two
+        thirds of a random feasible layout's are (BENCHMARKS.md, "Default method evolve"). The
+        archive fills with distinct alternatives spread over the feasible region, which the operator
+        picks from when one placement is blocked. Returns False when no feasible layout is left to
+        expand."""
         a = self.archive
-        chunk = max(1, self.cfg.batch // 256)
+        group = max(1, self.cfg.batch // 256)
+        n_best = min(self.cfg.expand_best, group)
         while not meter.done():
             if len(self._expanded) < len(a):
                 self._expanded = np.concatenate([self._expanded, np.zeros(len(a) - len(self._expanded), bool)])
             cand = np.flatnonzero(a.all_feasible & ~self._expanded[:len(a)])
             if len(cand) == 0:
                 return False
+            cand = cand[self.rng.permutation(len(cand))]
             I, M = [], []
             n_new = 0
             while n_new < self.cfg.batch and len(cand):
-                k = min(chunk, len(cand))
-                top = np.argpartition(-a.J[cand], k - 1)[:k] if k < len(cand) else np.arange(len(cand))
-                top = top[np.lexsort((cand[top], -a.J[cand[top]]))]
-                par = cand[top]
-                cand = np.delete(cand, top)
+                nb = min(n_best, len(cand))
+                if nb:
+                    best = np.argpartition(-a.J[cand], nb - 1)[:nb] if nb < len(cand) else np.arange(len(cand))
+                    best = best[np.argsort(-a.J[cand[best]], kind="stable")]
+                    rest = np.ones(len(cand), bool)
+                    rest[best] = False
+                    cand = np.concatenate([cand[best], cand[rest]])
+                par, cand = cand[:group], cand[group:]
                 self._expanded[par] = True
                 self.out.expanded += len(par)
                 for r in par:

@@ -184,3 +184,46 @@ def test_expansion_respects_a_time_budget(evaluators, tiny_search):
     assert res.timings_s["search"] < 4.0 + 10.0
     exp = np.flatnonzero(res.archive.phase_names() == "expand")
     assert res.archive.all_feasible[exp].all()
+
+
+def test_expansion_groups_lead_with_the_best_then_draw_the_rest_at_random(evaluators, tiny_search):
+    """Each group of expanded parents starts with the ``expand_best`` best layouts not yet expanded (the
+    beam) and fills up with others drawn at random (breadth), not with the runners-up."""
+    import time
+
+    from fixture_planner_node.search import CandidateSpace
+    from fixture_planner_node.search.encoding.archive import Archive
+    from fixture_planner_node.search.loop.evolve import Evolution, _Meter
+
+    ev = evaluators.get("shaver")
+    cfg = tiny_search.evolve.model_copy(update={"expand_best": 2})
+    group = cfg.batch // 256
+    assert group >= 4
+    space = CandidateSpace(ev, True)
+    evo = Evolution(ev, space, Archive(space, ev.n_stages), cfg, None, np.random.default_rng(0))
+    meter = _Meter(8000, None, time.perf_counter(), lambda: False)
+    evo.screen(meter, 0.5, lambda *a: None)
+    evo.polish(meter, lambda *a: None)
+    a = evo.archive
+    feasible = np.flatnonzero(a.all_feasible)
+    assert len(feasible) > 20 * group
+    ranked = feasible[np.lexsort((feasible, -a.J[feasible]))]
+    parents = []
+    moves = evo._moves
+
+    def recording_moves(idx, models):
+        parents.append(int(np.flatnonzero((a.idx == idx).all(1) & (a.models == models).all(1))[0]))
+        return moves(idx, models)
+
+    evo._moves = recording_moves
+    evo.expand(_Meter(1, None, time.perf_counter(), lambda: False), lambda *a: None)   # one batch
+    assert len(parents) >= 2 * group and len(set(parents)) == len(parents)
+    assert a.all_feasible[parents].all()
+    for g in range(len(parents) // group):
+        left = [r for r in ranked if r not in parents[:g * group]]
+        grp = parents[g * group:(g + 1) * group]
+        # the beam: the best layouts not yet expanded, best first
+        assert grp[:2] == left[:2]
+        # the rest: not the runners-up by J, but drawn from all the feasible layouts
+        assert set(grp[2:]) != set(left[2:group])
+    assert max(ranked.tolist().index(r) for r in parents) > 4 * group
