@@ -3,14 +3,15 @@
 
 The catalogue is 8 generated variants of one product: stage masses x0.9 / x1.1, each with four CoG
 offsets (none, +4 mm x, +4 mm y, -4 mm x and y). Every plan gets the same fixed evaluation budget
-(a reduced DDPM: 2 rounds, then 50 seeds and 40 BO iterations), so each one does the same work
-and the figure shows how well Ray spreads the plans. A wall-time budget would give 60 / T plans per
+(``--method evolve``, the default: 40,000 evaluations; ``--method paper``: a reduced DDPM of 2
+rounds, then 50 seeds and 40 BO iterations), so each one does the same work and the figure shows
+how well Ray spreads the plans. A wall-time budget would give 60 / T plans per
 minute per worker by construction. Ray is started afresh for each worker count; the plans-per-minute
 figure leaves Ray's start out, the wall time includes it. Each task's CPU time beside its wall time
 shows how much of a core it got: on a shared machine, that decides what a second worker buys. Run it under tools/isolated (network rule):
 
     tools/isolated .venv/bin/python benchmarks/plan_batch_throughput.py [--workers 1 2] [--product screwdriver]
-        [--json out.json]
+        [--method evolve|paper] [--json out.json]
 """
 import argparse
 import json
@@ -18,9 +19,12 @@ import os
 import tempfile
 import time
 
-#: the per-plan budget: a reduced DDPM initialisation and a short BO (same for every plan)
+#: the per-plan budget of each method (the same for every plan): method evolve, a third of its
+#: default evaluations; method paper, a reduced DDPM initialisation and a short BO
+EVOLVE_EVALUATIONS = 40_000
 SEARCH = {"ddpm": {"rounds": 2, "random_samples": 500, "samples_per_round": 200, "train_top": 200,
-                   "train_steps_first": 300, "train_steps_refine": 100, "diffusion_steps": 50}}
+                   "train_steps_first": 300, "train_steps_refine": 100, "diffusion_steps": 50},
+          "evolve": {"evaluations": EVOLVE_EVALUATIONS}}
 SEEDS, ITERATIONS = 50, 40
 MASS_SCALES = [0.9, 1.1]
 COG_OFFSETS_M = [[0.0, 0.0, 0.0], [0.004, 0.0, 0.0], [0.0, 0.004, 0.0], [-0.004, -0.004, 0.0]]
@@ -35,20 +39,22 @@ def main() -> int:
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--product", default="screwdriver")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--method", choices=("evolve", "paper"), default="evolve")
     ap.add_argument("--json", default=None, help="also write the figures as JSON")
     args = ap.parse_args()
 
     from fixture_planner_node.batch import catalogue_from_dict, run_batch
 
-    cat = catalogue_from_dict({"defaults": {"seed": args.seed, "init": "ddpm", "seeds": SEEDS,
+    cat = catalogue_from_dict({"defaults": {"seed": args.seed, "method": args.method, "init": "ddpm", "seeds": SEEDS,
                                             "iterations": ITERATIONS, "search": SEARCH},
                                "entries": [{"product": args.product,
                                             "sweep": {"mass_scale": MASS_SCALES, "cog_offset_m": COG_OFFSETS_M}}]},
                               os.path.join(os.getcwd(), "generated.yaml"))
     n = len(cat.jobs)
+    budget = (f"{EVOLVE_EVALUATIONS} evaluations" if args.method == "evolve" else
+              f"DDPM {SEARCH['ddpm']['rounds']} rounds, {SEEDS} seeds, {ITERATIONS} BO iterations")
     print(f"cpus: {os.cpu_count()}, {n} plans ({args.product}, {len(MASS_SCALES)} mass scales x "
-          f"{len(COG_OFFSETS_M)} CoG offsets), budget: DDPM {SEARCH['ddpm']['rounds']} rounds, {SEEDS} seeds, "
-          f"{ITERATIONS} BO iterations")
+          f"{len(COG_OFFSETS_M)} CoG offsets), method {args.method}, budget: {budget}")
     rows = []
     for w in args.workers:
         before = load()

@@ -31,8 +31,10 @@ rewritten after every run (``"partial": true`` until the end). ``--tables-from A
 prints the tables of earlier files, merged; ``--reuse-peers OLD.json`` re-cuts earlier peer runs at
 a new (shorter) T and N and runs only the planner rows again (after a change to the planner).
 
-Products: built-in names, product folders, or ``ring`` (a ring with a block in three stages,
-written by ``cell_description.products.testing.write_ring_product`` into ``--out-dir``).
+Products: built-in names, product folders, ``ring`` (a ring with a block in three stages, written
+by ``cell_description.products.testing.write_ring_product`` into ``--out-dir``) or ``tee`` (a flat
+T-shaped handle with a knob, ``write_tee_product``: 1 random layout in about 2,000 all-stage
+feasible).
 
 Usage:
     .venv/bin/python benchmarks/planner_peers.py [--products screwdriver shaver ring] [--seeds 0 1 2]
@@ -85,6 +87,10 @@ def product_refs(names: List[str], out_dir: Path) -> Dict[str, str]:
             from cell_description.products.testing import write_ring_product
 
             refs[name] = str(write_ring_product(out_dir / "products" / "ring_with_block"))
+        elif name == "tee":
+            from cell_description.products.testing import write_tee_product
+
+            refs[name] = str(write_tee_product(out_dir / "products" / "tee_handle"))
         else:
             refs[name] = name
     return refs

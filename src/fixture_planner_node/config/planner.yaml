@@ -136,6 +136,8 @@ search:                         # the search, fixture_planner_node.search
   evolve:                       # method evolve: screening, parallel CMA-ES (cma) over hand-model combinations, grid polish; every phase evaluates in batches
     evaluations: 120000         # physics evaluations of a plan without a time budget (the same seed and number give the same layout)
     screen_fraction: 0.08       # share of the budget for structured-random screening (ranks the model combinations, starts the CMA-ES runs)
+    screen_max_fraction: 0.25   # .. screening goes on up to this share while fewer than screen_min_feasible layouts are all-stage feasible
+    screen_min_feasible: 4      # (a product whose random layouts are rarely feasible: the tee handle, 1 in 2,000, found none in 9,600 on seed 0)
     cycle_fraction: 0.06        # share of the budget for CMA-ES between two grid polishes (the runs go on from one cycle to the next)
     polish_fraction: 0.2        # a grid polish climbs for this share of the budget at most (the next one goes on from the layouts reached)
     expand_fraction: 0.35       # share kept for the final archive expansion: the grid neighbours of feasible layouts (the alternatives)

@@ -1,11 +1,14 @@
-"""A product folder that tests write for themselves: not a built-in, and shaped like neither.
+"""Product folders that tests write for themselves: not built-ins, and shaped like neither.
 
-The built-ins are elongated bodies lying on their side; this one is a ring (an annulus, 140 mm
+The built-ins are elongated bodies lying on their side. :func:`write_ring_product` is a ring (an annulus, 140 mm
 across, 30 mm high) carrying a block on one side, in three stages:
 
 0. ``intact``: ring + block; one screw on the ring's top face is removed (18 N along -z);
 1. ``unscrewed``: the same body, 2 g lighter; the block is pulled off (a component removal);
 2. ``block_removed``: the ring alone, gravity only.
+
+:func:`write_tee_product` is a flat T-shaped handle with a knob, its mass at one end (three stages,
+a tightening among them).
 
 Example:
     >>> from cell_description.products.testing import write_ring_product
@@ -88,6 +91,83 @@ def write_ring_product(folder: Path, name: str = "ring_with_block", mesh_format:
         ],
     }
     data.update(overrides or {})
+    (folder / "product.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    return folder
+
+
+#: the tee handle: a stem along x, a crossbar at its +x end, a knob on the stem [m]
+TEE_STEM_LO, TEE_STEM_HI = (-0.08, -0.015, 0.0), (0.06, 0.015, 0.025)
+TEE_BAR_LO, TEE_BAR_HI = (0.06, -0.05, 0.0), (0.09, 0.05, 0.025)
+TEE_KNOB_XY, TEE_KNOB_R, TEE_KNOB_H = (-0.05, 0.0), 0.012, 0.015
+TEE_STEM_MASS, TEE_BAR_MASS, TEE_KNOB_MASS = 0.12, 0.09, 0.03   # [kg]
+
+
+def _tee_meshes():
+    import trimesh
+
+    def box(lo, hi):
+        lo, hi = np.array(lo), np.array(hi)
+        return trimesh.creation.box(extents=hi - lo, transform=trimesh.transformations.translation_matrix((lo + hi) / 2))
+
+    knob = trimesh.creation.cylinder(TEE_KNOB_R, TEE_KNOB_H + 0.002, sections=48)
+    knob.apply_translation((*TEE_KNOB_XY, TEE_STEM_HI[2] + TEE_KNOB_H / 2 - 0.001))   # sinks 2 mm into the stem
+    handle = trimesh.boolean.union([box(TEE_STEM_LO, TEE_STEM_HI), box(TEE_BAR_LO, TEE_BAR_HI)], engine="manifold")
+    body = trimesh.boolean.union([handle, knob], engine="manifold")
+    for m in (handle, body):
+        m.merge_vertices()
+    return handle, body
+
+
+def write_tee_product(folder: Path, name: str = "tee_handle") -> Path:
+    """Write a second product unlike the built-ins and the ring to ``folder`` and return it: a flat
+    T-shaped handle (a 140 mm stem, a 100 mm crossbar at its +x end) with a knob on the stem, in three
+    stages:
+
+    0. ``intact``: two screws on the crossbar, one removed (18 N along -z), one tightened (0.3 N*m: three SGB20 just hold it);
+    1. ``unscrewed``: the knob is pulled off, up and sideways (a component removal);
+    2. ``knob_removed``: a screw on the stem is removed with a 0.3 N*m twist.
+
+    The mass sits at the crossbar end, so the CoG is far from the middle of the stem.
+    """
+    folder = Path(folder)
+    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    handle, body = _tee_meshes()
+    for mesh, file in ((body, "meshes/body.stl"), (handle, "meshes/handle.stl")):
+        mesh.export(folder / file)
+
+    def centre(lo, hi):
+        return (np.array(lo) + np.array(hi)) / 2
+
+    knob_cog = np.array([*TEE_KNOB_XY, TEE_STEM_HI[2] + TEE_KNOB_H / 2])
+
+    def cog(parts):
+        m = sum(p[0] for p in parts)
+        return round(float(m), 6), [round(float(v), 6) for v in sum(p[0] * p[1] for p in parts) / m]
+
+    handle_parts = [(TEE_STEM_MASS, centre(TEE_STEM_LO, TEE_STEM_HI)), (TEE_BAR_MASS, centre(TEE_BAR_LO, TEE_BAR_HI))]
+    screw = (SCREW_MASS, np.array([0.075, 0.035, 0.02]))
+    m0, c0 = cog(handle_parts + [(TEE_KNOB_MASS, knob_cog), screw])
+    m1, c1 = cog(handle_parts + [(TEE_KNOB_MASS, knob_cog)])
+    m2, c2 = cog(handle_parts)
+    top = TEE_STEM_HI[2]
+    data = {
+        "format_version": 1, "name": name, "units": "SI",
+        "description": "A T-shaped handle with a knob (a test product, written by the test).",
+        "stages": [
+            {"name": "intact", "mesh": "meshes/body.stl", "mass_kg": m0, "cog_m": c0,
+             "operations": [{"type": "screw_removal", "name": "crossbar screw removal",
+                             "point_m": [0.075, 0.035, top], "force_n": [0, 0, -18], "torque_nm": 0},
+                            {"type": "screw_tightening", "name": "crossbar screw tightening",
+                             "point_m": [0.075, -0.035, top], "force_n": [0, 0, -18], "torque_nm": -0.3}]},
+            {"name": "unscrewed", "mesh": "meshes/body.stl", "mass_kg": m1, "cog_m": c1,
+             "operations": [{"type": "component_removal", "name": "knob pull", "component": "knob",
+                             "grip_point_m": [*TEE_KNOB_XY, top + TEE_KNOB_H],
+                             "force_n": [3.0, -2.0, 9.0], "torque_nm": 0.2}]},
+            {"name": "knob_removed", "mesh": "meshes/handle.stl", "mass_kg": m2, "cog_m": c2,
+             "operations": [{"type": "screw_removal", "name": "stem screw removal",
+                             "point_m": [-0.02, 0.0, top], "force_n": [0, 0, -15], "torque_nm": 0.3}]},
+        ],
+    }
     (folder / "product.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
     return folder
 

@@ -111,6 +111,8 @@ class EvolveConfig(_Section):
 
     evaluations: int = Field(ge=100)
     screen_fraction: float = Field(gt=0, lt=1)
+    screen_max_fraction: float = Field(gt=0, lt=1)
+    screen_min_feasible: int = Field(ge=0)
     cycle_fraction: float = Field(gt=0, le=1)
     polish_fraction: float = Field(gt=0, le=1)
     expand_fraction: float = Field(ge=0, lt=1)
@@ -126,6 +128,12 @@ class EvolveConfig(_Section):
 
     @model_validator(mode="after")
     def _check(self):
+        if self.screen_max_fraction < self.screen_fraction:
+            raise ValueError(f"screen_max_fraction must be >= screen_fraction, got {self.screen_max_fraction} "
+                             f"< {self.screen_fraction}")
+        if self.screen_max_fraction + self.expand_fraction >= 1:
+            raise ValueError(f"screen_max_fraction + expand_fraction must be < 1 (the rest is the CMA-ES and "
+                             f"polish cycles), got {self.screen_max_fraction} + {self.expand_fraction}")
         if self.screen_fraction + self.expand_fraction >= 1:
             raise ValueError(f"screen_fraction + expand_fraction must be < 1 (the rest is the CMA-ES and polish "
                              f"cycles), got {self.screen_fraction} + {self.expand_fraction}")

@@ -3,8 +3,10 @@
 Every phase evaluates layouts in large batches (the vectorised evaluator costs tens of microseconds
 per layout in a batch of thousands, milliseconds one at a time), all on G_0:
 
-1. **screen** (``screen_fraction``): structured-random layouts (each hand where its model is
-   covered). They rank the hand-model combinations and give each its best starting layout.
+1. **screen** (``screen_fraction``; on to ``screen_max_fraction`` while fewer than
+   ``screen_min_feasible`` layouts are all-stage feasible): structured-random layouts (each hand
+   where its model is covered). They rank the hand-model combinations and give each its best
+   starting layout.
 2. **polish** of the screen's best at once (``polish_fraction`` at most): steepest-ascent climbing
    on the G_0 grid from the ``polish_parents`` best distinct all-stage-feasible layouts (the best of
    each model combination first): every single-hand move within ``polish_radius_m``, every model
@@ -25,6 +27,7 @@ per layout in a batch of thousands, milliseconds one at a time), all on G_0:
    :meth:`Evolution.expand`).
    The neighbours of feasible layouts are feasible far more often than random ones, so the archive
    fills with distinct alternatives, which the operator picks from when one placement is blocked.
+   Once every feasible layout is expanded (or none was found), the rest of the budget screens on.
 
 No layout is evaluated twice in a run: every evaluated layout's fitness is remembered (by its
 canonical key), so grid-snapped CMA-ES samples that repeat, and polish or expansion moves onto known
@@ -65,6 +68,8 @@ class EvolveRun:
     polish_steps: int = 0
     expanded: int = 0          # feasible layouts whose grid neighbourhood the expansion phase enumerated
     cycles: int = 0
+    #: evaluations the screen took past screen_fraction because too few layouts were all-stage feasible
+    screen_extended: int = 0
     trace: List[Tuple[int, float, float]] = field(default_factory=list)
     stopped: str = ""          # "evaluations", "time", "stop" (should_stop) or "" (ran out of work)
     #: x* is on a local grid optimum: every layout of its neighbourhood was evaluated, none is better
@@ -200,14 +205,18 @@ class Evolution:
         return fit
 
     # ------------------------------------------------------------------ phases
-    def screen(self, meter: _Meter, share: float, progress) -> None:
-        """Structured-random layouts until ``share`` of the budget is used."""
+    def screen(self, meter: _Meter, share: float, progress, batches: Optional[int] = None,
+               keep_all: bool = True) -> None:
+        """Structured-random layouts until ``share`` of the budget is used (``batches`` batches at
+        most); ``keep_all=False`` archives only the all-stage-feasible ones."""
         cfg = self.cfg
-        while not meter.done() and meter.used() < share:
+        k = 0
+        while not meter.done() and meter.used() < share and (batches is None or k < batches):
+            k += 1
             n = cfg.batch if meter.left() is None else min(cfg.batch, meter.left(),
                                                            max(int(share * meter.evaluations) - meter.n, 1))
             idx, models = self.space.sample(self.rng, n)
-            fit = self._evaluate(idx, models, "screen", meter, keep_all=True)
+            fit = self._evaluate(idx, models, "screen", meter, keep_all=keep_all)
             for r in np.argsort(-fit, kind="stable"):   # every combination's best, not only the top 64
                 c = tuple(int(m) for m in models[r])
                 cur = self.combo_best.get(c)
@@ -446,6 +455,15 @@ class Evolution:
         the budget is spent (or nothing is left to do); returns the trace."""
         cfg = self.cfg
         self.screen(meter, cfg.screen_fraction, progress)
+        # a product whose random layouts are rarely all-stage feasible (one in two thousand, say):
+        # screen on, up to screen_max_fraction, until screen_min_feasible are; the polish and the
+        # CMA-ES runs start from the screen's best, and a start in a feasible basin is worth more
+        # than the cycles it costs
+        n0 = meter.n
+        while (int(self.archive.all_feasible.sum()) < cfg.screen_min_feasible and not meter.done()
+               and meter.used() < cfg.screen_max_fraction):
+            self.screen(meter, cfg.screen_max_fraction, progress, batches=1)
+        self.out.screen_extended = meter.n - n0
         expand_at = 1.0 - cfg.expand_fraction
         # the screen's best layouts climbed at once (polish_fraction of the budget at most): the best
         # basins are on or near their local optimum early
@@ -464,7 +482,9 @@ class Evolution:
                 break
         while not meter.done():
             if not self.expand(meter, progress):
-                break                   # every feasible layout expanded: nothing is left to do
+                # every feasible layout expanded, or none found: new random layouts (the feasible
+                # ones archived, and expanded in turn) until the budget is spent
+                self.screen(meter, 1.0, progress, batches=1, keep_all=False)
         self.out.polished = self._local_optimum()
         self.out.stopped = meter.reason
         return self.out

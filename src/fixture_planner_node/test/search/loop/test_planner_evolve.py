@@ -17,7 +17,10 @@ def test_evolve_finds_a_verified_layout_within_its_evaluation_budget(evaluators,
     tr = res.evolve
     # the budget is the number of physics evaluations of the search, exactly (no over-spending)
     assert sum(tr.n_evaluated.values()) == 8000 == res.layout["evaluations"] and tr.stopped == "evaluations"
-    assert tr.n_evaluated["screen"] == int(tiny_search.evolve.screen_fraction * 8000)
+    # the screen: its share, and on (up to its maximum share) while too few layouts are feasible
+    cfg = tiny_search.evolve
+    assert tr.n_evaluated["screen"] >= int(cfg.screen_fraction * 8000) + tr.screen_extended
+    assert int(cfg.screen_fraction * 8000) + tr.screen_extended <= int(cfg.screen_max_fraction * 8000)
     assert tr.n_evaluated["cma"] > 0 and tr.generations > 0
     # x* re-evaluates to its J and is the best all-stage-feasible record of the archive
     rep = ev.evaluate_layout(np.asarray([h["position"] for h in res.layout["hands"]]),
@@ -135,9 +138,9 @@ def test_expansion_adds_only_distinct_feasible_neighbours_of_feasible_layouts(ev
     a = res.archive
     tr = res.evolve
     exp = np.flatnonzero(a.phase_names() == "expand")
-    # the expansion phase got about its share of the budget (the batch that crosses into it belongs
-    # to the phase before) and archived what it found feasible
-    assert tr.n_evaluated["expand"] >= 0.9 * tiny_search.evolve.expand_fraction * 10000 and len(exp) > 0
+    # the expansion phase ran and archived what it found feasible; the whole budget was spent (once
+    # every feasible layout is expanded, the rest screens on)
+    assert tr.n_evaluated["expand"] > 0 and len(exp) > 0 and sum(tr.n_evaluated.values()) == 10000
     assert a.all_feasible[exp].all()
     assert len(np.unique(a.key[exp])) == len(exp) and not np.isin(a.key[exp], a.key[:exp[0]]).any()
     # each is one move of an earlier all-stage-feasible layout: it differs from one in one or two
@@ -227,3 +230,28 @@ def test_expansion_groups_lead_with_the_best_then_draw_the_rest_at_random(evalua
         # the rest: not the runners-up by J, but drawn from all the feasible layouts
         assert set(grp[2:]) != set(left[2:group])
     assert max(ranked.tolist().index(r) for r in parents) > 4 * group
+
+
+def test_a_product_whose_random_layouts_are_rarely_feasible_gets_a_longer_screen(tmp_path, evaluators, tiny_search):
+    """The tee handle (1 random layout in about 2,000 all-stage feasible): the screen goes on past
+    screen_fraction until screen_min_feasible layouts are feasible (or its maximum share is used),
+    and the plan ends with a verified feasible layout; the ring (1 in 12) keeps its share."""
+    from cell_description.products.testing import write_ring_product, write_tee_product
+    from fixture_planner_node.resolve import load_evaluator
+
+    cfg = tiny_search.evolve
+    share, most = int(cfg.screen_fraction * 8000), int(cfg.screen_max_fraction * 8000)
+    ev = load_evaluator(write_tee_product(tmp_path / "tee"))
+    for seed in (0, 1):
+        res = _plan(ev, tiny_search, seed=seed, evaluations=8000)
+        tr, a = res.evolve, res.archive
+        assert tr.screen_extended > 0 and share + tr.screen_extended <= most
+        first = np.flatnonzero(a.phase_names() == "screen")[:share + tr.screen_extended]
+        feasible = a.all_feasible[first]
+        # it stopped at the first batch that brought the feasible count to the minimum, or at its maximum
+        assert (feasible.sum() >= cfg.screen_min_feasible and feasible[:-cfg.batch].sum() < cfg.screen_min_feasible) \
+            or share + tr.screen_extended >= most - 1
+        assert res.success and res.layout["J"] > 0.9
+    ring = load_evaluator(write_ring_product(tmp_path / "ring"))
+    res = _plan(ring, tiny_search, seed=0, evaluations=8000)
+    assert res.evolve.screen_extended == 0 and res.success
