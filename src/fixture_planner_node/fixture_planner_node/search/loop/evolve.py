@@ -483,8 +483,12 @@ class Evolution:
         while not meter.done():
             if not self.expand(meter, progress):
                 # every feasible layout expanded, or none found: new random layouts (the feasible
-                # ones archived, and expanded in turn) until the budget is spent
+                # ones archived, and expanded in turn) until the budget is spent, or until a batch
+                # brings nothing new (a small domain evaluated whole)
+                before = meter.n
                 self.screen(meter, 1.0, progress, batches=1, keep_all=False)
+                if meter.n == before:
+                    break
         self.out.polished = self._local_optimum()
         self.out.stopped = meter.reason
         return self.out
