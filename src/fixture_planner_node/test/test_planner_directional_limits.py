@@ -274,3 +274,31 @@ def test_the_catalogue_compliance_is_one_place_for_the_planner_and_the_twin(tmp_
     part = load_hand_catalogue(p)["X"]
     assert part.compliance is None                  # all four or none
     assert part.values()["axial_stiffness_n_per_m"] == 100
+
+
+def test_a_products_own_model_rows_carry_their_compliance(tmp_path):
+    """A product's own model row with all four stiffnesses is read with them (a softer lateral
+    stiffness takes less of a sideways load, so the layout's limits change); a row without them
+    overriding a catalogue model keeps the catalogue's; a new model without them gives the paper's
+    reading for any layout that uses it."""
+    from cell_description.products.testing import write_ring_product
+
+    cat = hand_catalogue()
+    base = {k: v for k, v in cat["SGB40"].values().items() if "stiffness" not in k}
+    k40 = dict(zip(("axial_stiffness_n_per_m", "lateral_stiffness_n_per_m", "bending_stiffness_nm_per_rad",
+                    "torsional_stiffness_nm_per_rad"), cat.compliance("SGB40")))
+    soft = dict(name="SOFT40", **base, **{**k40, "lateral_stiffness_n_per_m": k40["lateral_stiffness_n_per_m"] / 10})
+    rows = ["SGB20", soft, dict(name="PLAIN40", **base), dict(name="SGB40", **base)]
+    ev = load_evaluator(write_ring_product(tmp_path / "ring", overrides={"models": rows}))
+    assert ev.models.compliance == (cat.compliance("SGB20"), tuple(soft[f] for f in k40), None, cat.compliance("SGB40"))
+    pos = [[0.0, 0.05, 0.0], [-0.0433, -0.025, 0.0], [0.0433, -0.025, 0.0]]     # on the ring, 120 deg apart
+
+    def limits(names, **kw):
+        out = dl.layout_directional_limits(ev, pos, [ev.models.index(n) for n in names], alpha_sf=1.0, **kw)
+        return {d.direction: (d.limit, d.check) for d in out[-1]}
+
+    stiff, softer = limits(["SGB40"] * 3), limits(["SOFT40", "SGB40", "SGB40"])
+    # the soft hand shears less, the stiff ones take more of a sideways push and slip sooner
+    assert softer["x-p"][0] < stiff["x-p"][0] - 1.0 and softer["x-p"][1] == stiff["x-p"][1] == "slip"
+    plain = limits(["PLAIN40", "SGB40", "SGB40"])
+    assert plain == limits(["PLAIN40", "SGB40", "SGB40"], compliance=False) != stiff

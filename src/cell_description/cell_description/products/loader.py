@@ -22,6 +22,7 @@ import yaml
 from pydantic import ValidationError
 
 from ..errors import ProductError, format_validation_error
+from ..hands import hand_catalogue
 from ..vocabulary import COMPONENT_REMOVAL
 from .schema import ProductSpec
 
@@ -42,6 +43,9 @@ class ModelTable:
     t_suc: np.ndarray  # (n_models,) torsional resistance limit [N*m]
     #: (n_models,) pad friction mu_s (assumed; the row's ``mu_s`` or hands.DEFAULT_FRICTION)
     friction: Optional[np.ndarray] = None
+    #: per model ``(axial, lateral, bending, torsional)`` stiffness or ``None`` (assumed; the row's,
+    #: else the catalogue's model of that name: :attr:`cell_description.hands.HandModel.compliance`)
+    compliance: Optional[Tuple[Optional[Tuple[float, float, float, float]], ...]] = None
 
     def __len__(self) -> int:
         return len(self.names)
@@ -254,8 +258,12 @@ def load_product(name_or_path: Union[str, Path]) -> Product:
     surf = spec.surface
     # a product's surface friction is the pad <-> product friction of every model on it
     friction = np.array([x.friction if surf is None else surf.friction for x in m])
+    # a product's own row that overrides a catalogue model without stiffnesses keeps the
+    # catalogue's (an override of r_suc_m should not switch the cell's reading of the tests off)
+    cat = hand_catalogue()
+    compliance = tuple(x.compliance or cat.compliance(x.name) for x in m)
     models = ModelTable(tuple(x.name for x in m), np.array([x.r_suc_m for x in m]), np.array([x.r_phy_m for x in m]),
-                        np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]), friction)
+                        np.array([x.f_suc_n for x in m]), np.array([x.t_suc_nm for x in m]), friction, compliance)
     stages = []
     for i, st in enumerate(spec.stages):
         mesh_path = (folder / st.mesh).resolve()

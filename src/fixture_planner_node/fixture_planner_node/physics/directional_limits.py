@@ -382,8 +382,9 @@ def layout_directional_limits(evaluator, positions: np.ndarray, models: Sequence
 
     ``alpha_sf``: the suction safety factor of the capacities (default the configuration's; 1 gives
     the physical capacity F_suc, what the twin's seals hold). ``compliance``: each test as the
-    tool's motion against the catalogue's assumed stiffnesses (:func:`kinematic_load`), where every
-    model of the layout has them; else (or ``False``) forces at the grip point and pure moments."""
+    tool's motion against the models' assumed stiffnesses (:func:`kinematic_load`; the product's
+    rows, else the catalogue's by name), where every model of the layout has them; else (or
+    ``False``) forces at the grip point and pure moments."""
     cfg = evaluator.config
     alpha = cfg.physics.alpha_sf if alpha_sf is None else float(alpha_sf)
     pos = np.asarray(positions, float)[None]
@@ -391,7 +392,8 @@ def layout_directional_limits(evaluator, positions: np.ndarray, models: Sequence
     pos, mdl = evaluator._check(pos, mdl)
     m = evaluator.models
     mu = evaluator.friction[mdl[0]]
-    k = [hand_catalogue().compliance(m.names[i]) for i in mdl[0]] if compliance else [None]
+    table = m.compliance or tuple(hand_catalogue().compliance(n) for n in m.names)
+    k = [table[i] for i in mdl[0]] if compliance else [None]
     k = None if any(c is None for c in k) else np.array(k, float)
     out = []
     for s, st in enumerate(evaluator.stages):
