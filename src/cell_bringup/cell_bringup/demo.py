@@ -3,7 +3,7 @@
     python -m cell_bringup.demo [--product screwdriver|shaver|PRODUCT_DIR] [--quick] [--out out/demo]
                                 [--scenario SCENARIO.yaml]
 
-1. plans the shared layout with `fixture-planner plan` (DDPM + BO);
+1. plans the shared layout with `fixture-planner plan` (the default method, evolve);
 2. brings the cell up, every node its own process (cell_bringup.bringup), the planner node
    publishing that layout on /fixture/layout;
 3. arms the fixture (fixture/arm), applies the layout over CAN (ApplyLayout), has the sequencer
