@@ -134,9 +134,6 @@ class EvolveConfig(_Section):
         if self.screen_max_fraction + self.expand_fraction >= 1:
             raise ValueError(f"screen_max_fraction + expand_fraction must be < 1 (the rest is the CMA-ES and "
                              f"polish cycles), got {self.screen_max_fraction} + {self.expand_fraction}")
-        if self.screen_fraction + self.expand_fraction >= 1:
-            raise ValueError(f"screen_fraction + expand_fraction must be < 1 (the rest is the CMA-ES and polish "
-                             f"cycles), got {self.screen_fraction} + {self.expand_fraction}")
         return self
 
 

@@ -36,6 +36,13 @@ def test_overrides_merge_and_validate():
         load_config(overrides={"physics": {"gravity_direction": [0, 0, -2]}})
     with pytest.raises(ConfigError, match="J0"):
         load_config(overrides={"objective": {"default_weights": "J0"}})
+    # the evolve method's shares: the longest screen and the expansion leave room for the cycles
+    with pytest.raises(ConfigError, match=r"search.evolve: .*screen_max_fraction must be >= screen_fraction, got 0.05 < 0.08"):
+        load_config(overrides={"search": {"evolve": {"screen_max_fraction": 0.05}}})
+    with pytest.raises(ConfigError, match=r"screen_max_fraction \+ expand_fraction must be < 1 .*got 0.25 \+ 0.8"):
+        load_config(overrides={"search": {"evolve": {"expand_fraction": 0.8}}})
+    with pytest.raises(ConfigError, match=r"search.evolve.expand_best: .*\(got -1\)"):
+        load_config(overrides={"search": {"evolve": {"expand_best": -1}}})
 
 
 def test_config_file_errors(tmp_path, monkeypatch):
