@@ -187,15 +187,23 @@ class RosProbe:
             traceback.print_exc()
             self.error = exc
 
-    def subscribe(self, msg_type, topic, qos):
-        """Returns a list that fills with (receive time ns, message)."""
+    def subscribe(self, msg_type, topic, qos, stamp: str = "receipt"):
+        """Returns a list that fills with (time ns, message): the time the probe's callback ran
+        (``stamp="receipt"``), or the publisher's own time of publication as the middleware stamped
+        it (``"source"``: the sender's pacing, whatever the probe's executor was doing)."""
         got = []
+        if stamp not in ("receipt", "source"):
+            raise ValueError(f"stamp must be 'receipt' or 'source', got {stamp!r}")
 
         def cb(msg):
             with self.lock:
                 got.append((time.time_ns(), msg))
 
-        self.node.create_subscription(msg_type, topic, cb, qos)
+        def cb_source(msg, info):
+            with self.lock:
+                got.append((int(info["source_timestamp"]), msg))
+
+        self.node.create_subscription(msg_type, topic, cb if stamp == "receipt" else cb_source, qos)
         return got
 
     def snapshot(self, got):

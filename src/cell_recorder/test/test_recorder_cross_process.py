@@ -173,8 +173,10 @@ def test_play_republishes_with_original_timing_and_filter(procs, ros_probe, tmp_
     w.write("/cell/trial", serialize_message(TrialMarker(name="x-p", active=True)), t0 + 5)
     w.close()
 
+    # the player's pacing as the middleware stamped each publication: the probe's own callbacks
+    # may run late in a burst on a busy machine (CI: 40 receipts within 0.13 s of a 0.39 s playback)
     got = ros_probe.subscribe(WrenchStamped, "/ft_sensor/wrench",
-                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE), stamp="source")
     trials = ros_probe.subscribe(TrialMarker, "/cell/trial", LATCHED)
     player = procs.python("-m", "cell_recorder.cli", "play", str(bag), "--rate", "2",
                           "--topics", "/ft_sensor/wrench", "--wait-subscribers", "10", name="play")
