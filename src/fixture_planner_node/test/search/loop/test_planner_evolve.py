@@ -232,7 +232,7 @@ def test_expansion_groups_lead_with_the_best_then_draw_the_rest_at_random(evalua
     assert max(ranked.tolist().index(r) for r in parents) > 4 * group
 
 
-def test_a_product_whose_random_layouts_are_rarely_feasible_gets_a_longer_screen(tmp_path, evaluators, tiny_search):
+def test_a_product_whose_random_layouts_are_rarely_feasible_gets_a_longer_screen(tmp_path, tiny_search):
     """The tee handle (1 random layout in about 2,000 all-stage feasible): the screen goes on past
     screen_fraction until screen_min_feasible layouts are feasible (or its maximum share is used),
     and the plan ends with a verified feasible layout; the ring (1 in 12) keeps its share."""
