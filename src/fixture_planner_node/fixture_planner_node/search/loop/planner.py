@@ -222,7 +222,7 @@ def _plan_evolve(ev: Evaluator, search: SearchConfig, seed: int, evaluations: Op
     spent, cancelled = trace.stopped == "time", trace.stopped == "stop"
     budget = sum(trace.n_evaluated.values())
     rep, layout, message = _outcome(run, ver, "screen", 0, 0, cancelled, spent,
-                                    (deadline - t_start) if deadline is not None else None)
+                                    (deadline - t_start) if deadline is not None else None, n_distinct=budget)
     if layout is not None:
         layout.update(method="evolve", evaluations=int(budget), time_budget_s=float(deadline - t_start) if deadline else 0.0)
         for k in ("init", "seeds", "iterations"):
@@ -428,9 +428,11 @@ def _verify(run: _Run, bo_rows: np.ndarray, top: Optional[int] = None) -> _Verif
 
 
 def _outcome(run: _Run, ver: _Verified, init: str, n_seeds: int, n_iter: int, cancelled: bool,
-             spent: bool = False, budget_s: Optional[float] = None
+             spent: bool = False, budget_s: Optional[float] = None, n_distinct: Optional[int] = None
              ) -> Tuple[Optional[LayoutReport], Optional[Dict[str, Any]], str]:
-    """x*'s detailed report, its layout JSON and the run's message."""
+    """x*'s detailed report, its layout JSON and the run's message. ``n_distinct``: the distinct
+    layouts the search evaluated (default: those the verification re-evaluated, every unique record
+    for method paper; method evolve verifies only its best and archives only feasible layouts)."""
     rep = layout = None
     if ver.best >= 0:
         a = run.archive
@@ -440,7 +442,7 @@ def _outcome(run: _Run, ver: _Verified, init: str, n_seeds: int, n_iter: int, ca
     if ver.success:
         message = (f"all-stage-feasible layout found: J = {rep.J:.4f} (C = {rep.C:.3f}, Q = {rep.Q:.3f}); "
                    f"{ver.statistics['unique_all_feasible_archive']} unique all-stage-feasible layouts in "
-                   f"{ver.n_unique} evaluated")
+                   f"{ver.n_unique if n_distinct is None else n_distinct} evaluated")
     elif ver.diagnosis is not None:
         message = ver.diagnosis["message"]
     else:

@@ -33,6 +33,8 @@ def test_evolve_finds_a_verified_layout_within_its_evaluation_budget(evaluators,
     assert later.any() and a.all_feasible[later].all()
     assert len(np.unique(a.key)) == len(a)
     assert res.statistics["unique_all_feasible_archive"] == int(a.all_feasible.sum())
+    # the message counts what the search evaluated, not the 1000 best that the verification re-checked
+    assert res.message.endswith(f"{int(a.all_feasible.sum())} unique all-stage-feasible layouts in 8000 evaluated")
 
 
 def test_evolve_is_deterministic_for_the_same_seed_and_evaluations(evaluators, tiny_search):
