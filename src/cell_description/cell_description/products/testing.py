@@ -32,15 +32,26 @@ RING_MASS, BLOCK_MASS, SCREW_MASS = 0.25, 0.08, 0.002   # [kg]
 SCREW_POINT = (-0.05, 0.0, RING_H)                      # on the ring's top face [m]
 
 
+def _box(lo, hi):
+    """An axis-aligned box mesh from its lower and upper corners [m]."""
+    import trimesh
+
+    lo, hi = np.array(lo), np.array(hi)
+    return trimesh.creation.box(extents=hi - lo, transform=trimesh.transformations.translation_matrix((lo + hi) / 2))
+
+
+def _mass_and_cog(parts):
+    """Total mass and CoG (rounded to the micrometre) of ``(mass, cog)`` parts."""
+    m = sum(p[0] for p in parts)
+    return m, [round(float(v), 6) for v in sum(p[0] * p[1] for p in parts) / m]
+
+
 def _meshes():
     import trimesh
 
     ring = trimesh.creation.annulus(RING_R_IN, RING_R_OUT, RING_H, sections=64)
     ring.apply_translation((0, 0, RING_H / 2))
-    lo, hi = np.array(BLOCK_LO), np.array(BLOCK_HI)
-    block = trimesh.creation.box(extents=hi - lo,
-                                 transform=trimesh.transformations.translation_matrix((lo + hi) / 2))
-    body = trimesh.boolean.union([ring, block], engine="manifold")
+    body = trimesh.boolean.union([ring, _box(BLOCK_LO, BLOCK_HI)], engine="manifold")
     body.merge_vertices()
     return ring, body
 
@@ -68,13 +79,8 @@ def write_ring_product(folder: Path, name: str = "ring_with_block", mesh_format:
     ring_cog = np.array([0.0, 0.0, RING_H / 2])
     block_cog = (np.array(BLOCK_LO) + np.array(BLOCK_HI)) / 2
     screw_cog = np.array(SCREW_POINT) - (0, 0, 0.005)
-
-    def cog(parts):
-        m = sum(p[0] for p in parts)
-        return m, [round(float(v), 6) for v in sum(p[0] * p[1] for p in parts) / m]
-
-    m0, c0 = cog([(RING_MASS, ring_cog), (BLOCK_MASS, block_cog), (SCREW_MASS, screw_cog)])
-    m1, c1 = cog([(RING_MASS, ring_cog), (BLOCK_MASS, block_cog)])
+    m0, c0 = _mass_and_cog([(RING_MASS, ring_cog), (BLOCK_MASS, block_cog), (SCREW_MASS, screw_cog)])
+    m1, c1 = _mass_and_cog([(RING_MASS, ring_cog), (BLOCK_MASS, block_cog)])
     grip = [round(float(block_cog[0]), 6), 0.0, BLOCK_HI[2]]
     data = {
         "format_version": 1, "name": name, "units": "SI",
@@ -99,19 +105,17 @@ def write_ring_product(folder: Path, name: str = "ring_with_block", mesh_format:
 TEE_STEM_LO, TEE_STEM_HI = (-0.08, -0.015, 0.0), (0.06, 0.015, 0.025)
 TEE_BAR_LO, TEE_BAR_HI = (0.06, -0.05, 0.0), (0.09, 0.05, 0.025)
 TEE_KNOB_XY, TEE_KNOB_R, TEE_KNOB_H = (-0.05, 0.0), 0.012, 0.015
+#: the crossbar's screws on its top face: the removed one, the tightened one [m]
+TEE_SCREW_OUT, TEE_SCREW_IN = (0.075, 0.035, TEE_STEM_HI[2]), (0.075, -0.035, TEE_STEM_HI[2])
 TEE_STEM_MASS, TEE_BAR_MASS, TEE_KNOB_MASS = 0.12, 0.09, 0.03   # [kg]
 
 
 def _tee_meshes():
     import trimesh
 
-    def box(lo, hi):
-        lo, hi = np.array(lo), np.array(hi)
-        return trimesh.creation.box(extents=hi - lo, transform=trimesh.transformations.translation_matrix((lo + hi) / 2))
-
     knob = trimesh.creation.cylinder(TEE_KNOB_R, TEE_KNOB_H + 0.002, sections=48)
     knob.apply_translation((*TEE_KNOB_XY, TEE_STEM_HI[2] + TEE_KNOB_H / 2 - 0.001))   # sinks 2 mm into the stem
-    handle = trimesh.boolean.union([box(TEE_STEM_LO, TEE_STEM_HI), box(TEE_BAR_LO, TEE_BAR_HI)], engine="manifold")
+    handle = trimesh.boolean.union([_box(TEE_STEM_LO, TEE_STEM_HI), _box(TEE_BAR_LO, TEE_BAR_HI)], engine="manifold")
     body = trimesh.boolean.union([handle, knob], engine="manifold")
     for m in (handle, body):
         m.merge_vertices()
@@ -139,16 +143,12 @@ def write_tee_product(folder: Path, name: str = "tee_handle") -> Path:
         return (np.array(lo) + np.array(hi)) / 2
 
     knob_cog = np.array([*TEE_KNOB_XY, TEE_STEM_HI[2] + TEE_KNOB_H / 2])
-
-    def cog(parts):
-        m = sum(p[0] for p in parts)
-        return round(float(m), 6), [round(float(v), 6) for v in sum(p[0] * p[1] for p in parts) / m]
-
     handle_parts = [(TEE_STEM_MASS, centre(TEE_STEM_LO, TEE_STEM_HI)), (TEE_BAR_MASS, centre(TEE_BAR_LO, TEE_BAR_HI))]
-    screw = (SCREW_MASS, np.array([0.075, 0.035, 0.02]))
-    m0, c0 = cog(handle_parts + [(TEE_KNOB_MASS, knob_cog), screw])
-    m1, c1 = cog(handle_parts + [(TEE_KNOB_MASS, knob_cog)])
-    m2, c2 = cog(handle_parts)
+    screw = (SCREW_MASS, np.array(TEE_SCREW_OUT) - (0, 0, 0.005))
+    m0, c0 = _mass_and_cog(handle_parts + [(TEE_KNOB_MASS, knob_cog), screw])
+    m1, c1 = _mass_and_cog(handle_parts + [(TEE_KNOB_MASS, knob_cog)])
+    m2, c2 = _mass_and_cog(handle_parts)
+    m0, m1, m2 = (round(float(m), 6) for m in (m0, m1, m2))
     top = TEE_STEM_HI[2]
     data = {
         "format_version": 1, "name": name, "units": "SI",
@@ -156,9 +156,9 @@ def write_tee_product(folder: Path, name: str = "tee_handle") -> Path:
         "stages": [
             {"name": "intact", "mesh": "meshes/body.stl", "mass_kg": m0, "cog_m": c0,
              "operations": [{"type": "screw_removal", "name": "crossbar screw removal",
-                             "point_m": [0.075, 0.035, top], "force_n": [0, 0, -18], "torque_nm": 0},
+                             "point_m": list(TEE_SCREW_OUT), "force_n": [0, 0, -18], "torque_nm": 0},
                             {"type": "screw_tightening", "name": "crossbar screw tightening",
-                             "point_m": [0.075, -0.035, top], "force_n": [0, 0, -18], "torque_nm": -0.3}]},
+                             "point_m": list(TEE_SCREW_IN), "force_n": [0, 0, -18], "torque_nm": -0.3}]},
             {"name": "unscrewed", "mesh": "meshes/body.stl", "mass_kg": m1, "cog_m": c1,
              "operations": [{"type": "component_removal", "name": "knob pull", "component": "knob",
                              "grip_point_m": [*TEE_KNOB_XY, top + TEE_KNOB_H],
